@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eval.metrics import DEFAULT_MAX_DEPTH
+from scenegen.depth_metrics import DEFAULT_MAX_DEPTH
 
 BASELINE_NAMES = ("constant", "ground_plane")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from eval.evaluate import EvalSettings, evaluate, format_table, predictor_source
-from eval.metrics import __doc__ as METRIC_DEFINITIONS
+from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 from eval.output import write_metrics_doc
 from render.sequence import read_sequence
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eval.baselines import BASELINE_NAMES, baseline_prediction
-from eval.metrics import DEFAULT_MAX_DEPTH, aggregate, image_metrics, valid_pixels
+from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, aggregate, image_metrics, valid_pixels
 from render.sequence import Sequence
 from scenegen.errors import UserError
 

@@ -19,7 +19,7 @@ from eval.evaluate import EvalSettings, evaluate, load_ground_truth, predictor_s
     sequence_max_depth
 from eval.frechet import frechet_distance
 from eval.image_stats import summarise_frames
-from eval.metrics import valid_pixels
+from scenegen.depth_metrics import valid_pixels
 from eval.plan import Experiment, Plan
 from eval.plan_data import check_sequences, ensure_sequences
 from eval.sgbm import sgbm_source

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from eval.baselines import baseline_prediction, fit_inverse_depth_plane, ground_plane_depth
-from eval.metrics import aggregate, depth_errors, image_metrics, median_scale_factor, valid_pixels
+from scenegen.depth_metrics import aggregate, depth_errors, image_metrics, median_scale_factor, valid_pixels
 
 
 def _gt():

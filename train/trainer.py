@@ -55,7 +55,7 @@ class Validator:
 
     @torch.no_grad()
     def __call__(self, model: DepthPoseModel, device, recent_train_loss: float) -> float:
-        from eval.metrics import image_metrics
+        from scenegen.depth_metrics import image_metrics
 
         model.eval()
         try:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from eval.metrics import __doc__ as METRIC_DEFINITIONS
+from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 from eval.report import figures as F
 from eval.report.blocks import Num
 
