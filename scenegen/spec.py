@@ -5,6 +5,12 @@ written as ``scene.json`` (everything but the arrays) and ``meshes.npz`` (the ar
 bit for bit; its content hash covers both, so the same seed and settings give the same hash.
 
 Conventions: world frame right-handed, Z up, metres; colours are linear RGB in [0, 1].
+
+Large-scale variation (a field drier in one corner, a worn edge along a track) is a second material
+blended in per vertex: a Material may name a ``blend_with`` partner and a MeshObject may carry
+``weights`` (one per vertex, 0 = its own material, 1 = the partner), interpolated across each face.
+Both engines mix the two BSDFs by that weight (Cycles: Mix Shader on a point attribute; Mitsuba:
+blendbsdf on a mesh attribute), so the variation needs no texture larger than one tile.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ import numpy as np
 
 from scenegen.atomic import atomic_write_bytes
 
-SPEC_VERSION = 1
+SPEC_VERSION = 2
 
 MATERIAL_PATTERNS = (
     "solid",      # base colour with gentle noise
@@ -31,6 +37,7 @@ MATERIAL_PATTERNS = (
     "asphalt",    # dark grainy noise with optional lane markings in params
     "foliage",    # clumpy leaf noise
     "water",      # smooth, low roughness
+    "mown",       # lawn: sharp-edged light/dark mowing bands along u, clumpy grass
 )
 
 
@@ -53,10 +60,13 @@ class Material:
     # Pattern parameters (row count per tile, brick rows, window columns, contrast, ...): flat floats.
     params: dict[str, float] = field(default_factory=dict)
     seed: int = 0
+    blend_with: str = ""           # a second material, mixed in by the objects' vertex weights (module docstring)
 
     def __post_init__(self):
         if self.pattern not in MATERIAL_PATTERNS:
             raise ValueError(f"unknown material pattern {self.pattern!r}; expected one of {MATERIAL_PATTERNS}")
+        if self.blend_with == self.name:
+            raise ValueError(f"material {self.name!r} cannot blend with itself")
 
 
 @dataclass
@@ -66,6 +76,8 @@ class MeshObject:
     vertices: (N, 3) float64 world coordinates in metres.
     faces: (M, 3) int32 vertex indices, counter-clockwise seen from outside.
     uvs: (N, 2) float32 texture coordinates in tiles (vertices are duplicated where UVs are discontinuous).
+    weights: (N,) float32 in [0, 1] or None: per vertex, the share of the material's ``blend_with``
+    partner (None = 0 everywhere).
     """
 
     name: str
@@ -74,6 +86,7 @@ class MeshObject:
     vertices: np.ndarray
     faces: np.ndarray
     uvs: np.ndarray
+    weights: np.ndarray | None = None
 
     def __post_init__(self):
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
@@ -81,6 +94,12 @@ class MeshObject:
         self.uvs = np.ascontiguousarray(self.uvs, dtype=np.float32).reshape(-1, 2)
         if len(self.uvs) != len(self.vertices):
             raise ValueError(f"mesh {self.name!r}: {len(self.uvs)} UVs for {len(self.vertices)} vertices")
+        if self.weights is not None:
+            self.weights = np.ascontiguousarray(self.weights, dtype=np.float32).reshape(-1)
+            if len(self.weights) != len(self.vertices):
+                raise ValueError(f"mesh {self.name!r}: {len(self.weights)} weights for {len(self.vertices)} vertices")
+            if not np.all((self.weights >= 0.0) & (self.weights <= 1.0)):
+                raise ValueError(f"mesh {self.name!r}: blend weights must lie in [0, 1]")
         if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
             raise ValueError(f"mesh {self.name!r}: face index out of range")
 
@@ -157,7 +176,8 @@ class SceneSpec:
     """A complete world: what to render, and what the trajectory planner needs to fly it safely.
 
     extent: (xmin, ymin, xmax, ymax) of the generated world in metres.
-    poi: (3,) point of interest (orbits look at it), on the ground.
+    poi: (3,) point of interest (orbits look at it), on the ground at an object; poi_kind names what
+    stands there ('farmstead', 'building', 'landmark', 'tree_group', ...).
     flight_paths: polylines (K, 2) along streets or tracks, for forward flights.
     """
 
@@ -173,6 +193,7 @@ class SceneSpec:
     heights: HeightGrid
     flight_paths: list[np.ndarray] = field(default_factory=list)
     settings: dict = field(default_factory=dict)   # the generator's resolved settings, for the record
+    poi_kind: str = "point"
 
     # ---------------------------------------------------------------- content hash
 
@@ -219,8 +240,10 @@ class SceneSpec:
             "seed": int(self.seed),
             "extent": [float(v) for v in self.extent],
             "poi": [float(v) for v in self.poi],
+            "poi_kind": self.poi_kind,
             "materials": {k: _material_to_json(m) for k, m in sorted(self.materials.items())},
-            "objects": [{"name": o.name, "category": o.category, "material": o.material} for o in self.objects],
+            "objects": [{"name": o.name, "category": o.category, "material": o.material,
+                         "weights": o.weights is not None} for o in self.objects],
             "sun": dataclasses.asdict(self.sun),
             "sky": dataclasses.asdict(self.sky),
             "weather": dataclasses.asdict(self.weather),
@@ -235,6 +258,8 @@ class SceneSpec:
             arrays[f"obj{i:05d}_vertices"] = o.vertices
             arrays[f"obj{i:05d}_faces"] = o.faces
             arrays[f"obj{i:05d}_uvs"] = o.uvs
+            if o.weights is not None:
+                arrays[f"obj{i:05d}_weights"] = o.weights
         for i, p in enumerate(self.flight_paths):
             arrays[f"path{i:04d}"] = np.asarray(p, dtype=np.float64)
         return arrays
@@ -261,7 +286,7 @@ class SceneSpec:
             arrays = {k: npz[k] for k in npz.files}
         objects = [
             MeshObject(o["name"], o["category"], o["material"], arrays[f"obj{i:05d}_vertices"],
-                       arrays[f"obj{i:05d}_faces"], arrays[f"obj{i:05d}_uvs"])
+                       arrays[f"obj{i:05d}_faces"], arrays[f"obj{i:05d}_uvs"], arrays.get(f"obj{i:05d}_weights"))
             for i, o in enumerate(header["objects"])
         ]
         h = header["heights"]
@@ -278,6 +303,7 @@ class SceneSpec:
             heights=HeightGrid(h["x0"], h["y0"], h["cell_m"], arrays["heights"]),
             flight_paths=[arrays[f"path{i:04d}"] for i in range(header["n_flight_paths"])],
             settings=header["settings"],
+            poi_kind=header.get("poi_kind", "point"),
         )
         return spec
 

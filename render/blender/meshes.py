@@ -44,6 +44,11 @@ def create_mesh_object(scene, obj: MeshObject, material):
     uv_layer = mesh.uv_layers.new(name="UVMap")
     uv_layer.data.foreach_set("uv", obj.uvs[corners].astype(np.float32).ravel())
     mesh.polygons.foreach_set("use_smooth", smooth_face_flags(obj.vertices, obj.faces))
+    if obj.weights is not None:
+        from render.blender.materials import BLEND_ATTRIBUTE
+
+        attribute = mesh.attributes.new(BLEND_ATTRIBUTE, "FLOAT", "POINT")
+        attribute.data.foreach_set("value", obj.weights.astype(np.float32))
     mesh.update()
     mesh.materials.append(material)
     blender_object = bpy.data.objects.new(obj.name, mesh)

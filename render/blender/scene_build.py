@@ -11,14 +11,18 @@ from scenegen.spec import SceneSpec
 def build_scene(scene, spec: SceneSpec, texture_size: int, bake_texture: TextureBaker) -> dict:
     """Add every object of spec with its material, the sun and the world; returns object counts."""
     used = sorted({obj.material for obj in spec.objects})
-    missing = [name for name in used if name not in spec.materials]
+    partners = sorted({spec.materials[n].blend_with for n in used if n in spec.materials} - {""})
+    missing = [name for name in used + partners if name not in spec.materials]
     if missing:
         raise ValueError(f"scene objects use materials that the SceneSpec lacks: {missing}")
+    textures = {name: bake_texture(spec.materials[name], texture_size) for name in sorted(set(used) | set(partners))}
     materials = {}
     for name in used:
         # Rain is already in the materials (darker, glossier: scenegen.worlds.materials), not applied here.
         material = spec.materials[name]
-        materials[name] = create_material(material, bake_texture(material, texture_size))
+        partner = spec.materials[material.blend_with] if material.blend_with else None
+        materials[name] = create_material(material, textures[name], partner,
+                                          textures[material.blend_with] if partner else None)
     for obj in spec.objects:
         if len(obj.faces):
             create_mesh_object(scene, obj, materials[obj.material])

@@ -2,6 +2,8 @@
 
 Objects that share a material become one Mitsuba mesh (a world has thousands of small objects and
 only tens of materials; fewer shapes build and trace faster). Every BSDF is two-sided, as in Cycles.
+A material with a ``blend_with`` partner is a blendbsdf of the two, weighted by the mesh attribute
+BLEND_ATTRIBUTE (the objects' vertex weights, 0 for objects without), as Cycles' Mix Shader.
 Import only after the variant is set (render.mitsuba.engine does both).
 """
 
@@ -22,6 +24,7 @@ NEAR_CLIP_M = 0.01
 FAR_CLIP_M = 1e6
 RGB_SENSOR = "sensor_rgb"
 DEPTH_SENSOR = "sensor_depth"
+BLEND_ATTRIBUTE = "vertex_blend"
 
 
 def merge_objects(objects: list[MeshObject]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -33,11 +36,20 @@ def merge_objects(objects: list[MeshObject]) -> tuple[np.ndarray, np.ndarray, np
     return vertices, faces.astype(np.uint32), uvs
 
 
-def mesh_from_arrays(name: str, vertices: np.ndarray, faces: np.ndarray, uvs: np.ndarray, bsdf) -> "mi.Mesh":
-    """A Mitsuba mesh filled from arrays (no files), with the given BSDF."""
+def merged_weights(objects: list[MeshObject]) -> np.ndarray:
+    """The objects' vertex blend weights in merge_objects' vertex order, 0 for objects without: (N,) float32."""
+    return np.concatenate([o.weights if o.weights is not None else np.zeros(len(o.vertices), np.float32)
+                           for o in objects]).astype(np.float32)
+
+
+def mesh_from_arrays(name: str, vertices: np.ndarray, faces: np.ndarray, uvs: np.ndarray, bsdf,
+                     weights: np.ndarray | None = None) -> "mi.Mesh":
+    """A Mitsuba mesh filled from arrays (no files), with the given BSDF and optional vertex blend weights."""
     props = mi.Properties()
     props["bsdf"] = bsdf
     mesh = mi.Mesh(name, len(vertices), len(faces), props, has_vertex_normals=False, has_vertex_texcoords=True)
+    if weights is not None:
+        mesh.add_attribute(BLEND_ATTRIBUTE, 1, np.ascontiguousarray(weights, dtype=np.float32).tolist())
     params = mi.traverse(mesh)
     # The buffers' own types: mi.Float in the llvm variants, a dynamic scalar array in scalar_rgb.
     for key, array, dtype in (("vertex_positions", vertices, np.float32), ("faces", faces, np.uint32),
@@ -56,11 +68,16 @@ def texture_for_mitsuba(texture: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(tex[:, :, :3])
 
 
-def bsdf_dict(material: Material, texture: np.ndarray) -> dict:
-    """Two-sided principled BSDF whose base colour is the baked texture, tiled (repeat) by the UVs.
+def bsdf_dict(material: Material, texture: np.ndarray, partner: Material | None = None,
+              partner_texture: np.ndarray | None = None) -> dict:
+    """Two-sided principled BSDF whose base colour is the baked texture, tiled (repeat) by the UVs; with a
+    partner, a blendbsdf of both weighted by the mesh attribute BLEND_ATTRIBUTE.
 
     Rain is already in the SceneSpec's materials (darker, glossier), exactly as Cycles reads them.
     """
+    if partner is not None:
+        return {"type": "blendbsdf", "weight": {"type": "mesh_attribute", "name": BLEND_ATTRIBUTE},
+                "bsdf_0": bsdf_dict(material, texture), "bsdf_1": bsdf_dict(partner, partner_texture)}
     return {
         "type": "twosided",
         "material": {
@@ -140,11 +157,16 @@ def scene_dict(spec: SceneSpec, intr: Intrinsics, samples: int, texture_size: in
     for obj in spec.objects:
         if len(obj.faces):
             by_material.setdefault(obj.material, []).append(obj)
+    baked = functools.lru_cache(maxsize=None)(lambda name: bake(spec.materials[name], texture_size))
     for i, (mat_name, objects) in enumerate(sorted(by_material.items())):
         material = spec.materials[mat_name]
-        bsdf = mi.load_dict(bsdf_dict(material, bake(material, texture_size)))
+        partner = spec.materials.get(material.blend_with) if material.blend_with else None
+        if material.blend_with and partner is None:
+            raise ValueError(f"material {mat_name!r} blends with {material.blend_with!r}, which the SceneSpec lacks")
+        bsdf = mi.load_dict(bsdf_dict(material, baked(mat_name), partner, baked(partner.name) if partner else None))
         vertices, faces, uvs = merge_objects(objects)
-        scene[f"mesh_{i:04d}"] = mesh_from_arrays(f"mesh_{mat_name}", vertices, faces, uvs, bsdf)
+        weights = merged_weights(objects) if partner is not None else None
+        scene[f"mesh_{i:04d}"] = mesh_from_arrays(f"mesh_{mat_name}", vertices, faces, uvs, bsdf, weights)
     scene["sun"] = sun_dict(spec.sun)
     scene["sky"] = sky_dict(spec.sky, spec.sun)
     scene[RGB_SENSOR] = sensor_dict(intr, "gaussian", {"type": "independent", "sample_count": max(int(samples), 1)})
