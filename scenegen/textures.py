@@ -147,8 +147,22 @@ def _water(m, rng, u, v, base, sec):
     return _mix(base, sec, 0.6 * wave + 0.4 * fbm(rng, u, v, 6, octaves=3))
 
 
+def _mown(m, rng, u, v, base, sec):
+    """Mowing bands: grass laid one way looks lighter than grass laid the other. ``bands`` (even, so the
+    tile wraps) bands across v, sharp but slightly wavy edges, a contrast of ``contrast``, clumpy grass."""
+    bands = max(2, int(round(m.params.get("bands", 2) / 2)) * 2)
+    contrast = m.params.get("contrast", 0.12)
+    wobble = 0.04 * (fbm(rng, u, v, 2, octaves=2) - 0.5)
+    phase = (v * bands + wobble * bands) % 2.0
+    edge = np.clip((np.abs(phase - 1.0) - 0.5) * 12.0 + 0.5, 0.0, 1.0)      # 1 on the light bands
+    clumps = fbm(rng, u, v, 6, octaves=4)
+    blades = fbm(rng, u, v, 48, octaves=2)
+    col = _mix(sec, base, 0.35 + 0.65 * clumps)
+    return col * ((1.0 - contrast) + 2.0 * contrast * edge)[..., None] * (0.88 + 0.24 * blades)[..., None]
+
+
 PATTERNS = {"solid": _solid, "noise": _noise, "stripes": _stripes, "bricks": _bricks, "tiles": _tiles,
-            "windows": _windows, "asphalt": _asphalt, "foliage": _foliage, "water": _water}
+            "windows": _windows, "asphalt": _asphalt, "foliage": _foliage, "water": _water, "mown": _mown}
 assert set(PATTERNS) == set(MATERIAL_PATTERNS), "every pattern of scenegen.spec needs a baker"
 
 
