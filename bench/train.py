@@ -22,7 +22,7 @@ from train.analytic_scene import write_analytic_sequence
 from train.augment import AugmentSettings
 from train.datasets import TripletData, open_source
 from train.networks import DepthOnly, DepthPoseModel
-from train.objective import ObjectiveSettings, self_supervised_loss
+from train.objective import ObjectiveSettings, training_loss
 
 
 ROUNDS = 3  # timed rounds per training measurement: the best and the mean are printed (the machine is shared)
@@ -39,7 +39,7 @@ def bench_train(seq: Path, width: int, height: int, batch: int, steps: int, devi
 
     def step():
         b = data.batch(0, range(batch), items)
-        loss = self_supervised_loss(model, b, ObjectiveSettings(bf16=bf16), device)["loss"]
+        loss = training_loss(model, b, ObjectiveSettings(bf16=bf16), device)["loss"]
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

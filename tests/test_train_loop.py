@@ -92,7 +92,7 @@ def test_nan_loss_stops_and_keeps_last_good_checkpoint(sequence, tmp_path, monke
     import train.trainer as trainer
     from train.checkpoint import load_checkpoint
 
-    real_loss, calls = trainer.self_supervised_loss, {"n": 0}
+    real_loss, calls = trainer.training_loss, {"n": 0}
 
     def poisoned(*args, **kwargs):
         calls["n"] += 1
@@ -101,7 +101,7 @@ def test_nan_loss_stops_and_keeps_last_good_checkpoint(sequence, tmp_path, monke
             out["loss"] = out["loss"] * float("nan")
         return out
 
-    monkeypatch.setattr(trainer, "self_supervised_loss", poisoned)
+    monkeypatch.setattr(trainer, "training_loss", poisoned)
     with pytest.raises(UserError, match="became nan at step 3.*last good checkpoint"):
         trainer.train(_cfg(sequence, tmp_path / "r", max_steps=5, batch_size=2, val_every=1), log=lambda s: None)
     assert load_checkpoint(tmp_path / "r" / "last.pt")["step"] == 2

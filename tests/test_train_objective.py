@@ -10,7 +10,7 @@ import torch.nn.functional as F  # noqa: E402
 
 from train.losses import masked_mean, min_reprojection, photometric_error, smoothness, ssim_3x3  # noqa: E402
 from train.networks import DepthPoseModel, disparity_to_depth  # noqa: E402
-from train.objective import ObjectiveSettings, self_supervised_loss  # noqa: E402
+from train.objective import ObjectiveSettings, training_loss  # noqa: E402
 from train.warp import warp_to_reference  # noqa: E402
 
 pytestmark = pytest.mark.torch
@@ -44,7 +44,7 @@ def test_batched_objective_equals_the_loop():
     with torch.no_grad():  # poses that move part of each image out of the frame
         model.pose_head.net[-1].bias.copy_(torch.tensor([0.0, 2.0, 0.0, 3.0, 0.0, 0.5]))  # ~13 % leave
     settings = ObjectiveSettings()
-    batched = self_supervised_loss(model, {"images": images * 255.0, "K": K}, settings, "cpu", augment=False)["loss"]
+    batched = training_loss(model, {"images": images * 255.0, "K": K}, settings, "cpu", augment=False)["loss"]
     grad_batched = torch.autograd.grad(batched, model.depth_decoder.heads[0].weight)[0]
     looped = _looped_loss(model, images, K, settings)
     grad_looped = torch.autograd.grad(looped, model.depth_decoder.heads[0].weight)[0]

@@ -1,5 +1,6 @@
 """Augmentation of triplets with kornia, one draw per triplet: random crop + scale (intrinsics updated), flip of
-the whole triplet (principal point mirrored), colour jitter (network input only; the loss sees the clean images)."""
+the whole triplet (principal point mirrored), colour jitter (network input only; the loss sees the clean images).
+The reference's exact depth and the triplet's known poses, where they are supervised, follow the same crop and flip."""
 
 from __future__ import annotations
 
@@ -81,3 +82,31 @@ def augment_triplets(images: torch.Tensor, K: torch.Tensor, params: torch.Tensor
     K = flip_intrinsics(crop_resize_intrinsics(K, boxes, W, H), flip, W)
     jittered = jitter(flat, params[:, 5:].repeat_interleave(T, 0))
     return flat.reshape(B, T, C, H, W), jittered.reshape(B, T, C, H, W), K
+
+
+def augment_depth(depth: torch.Tensor, valid: torch.Tensor, params: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The reference frame's depth (B, 1, H, W) and validity (B, 1, H, W) under the crop and flip of params (B, 9).
+
+    Nearest-neighbour sampling: a depth value is never blended across a silhouette, and planar depth does not
+    change under a crop and scale (only K does), so every kept value is still exact for its pixel's surface."""
+    B, _, H, W = depth.shape
+    params = params.to(depth.dtype)
+    boxes = params[:, :4]
+    corners = torch.stack([boxes[:, [0, 1]], boxes[:, [2, 1]], boxes[:, [2, 3]], boxes[:, [0, 3]]], dim=1)
+    both = torch.cat([depth, valid.to(depth.dtype)], dim=1)
+    both = crop_and_resize(both, corners, (H, W), mode="nearest", align_corners=True)
+    flip = params[:, 4] > 0.5
+    both = torch.where(flip[:, None, None, None], hflip(both), both)
+    return both[:, :1], both[:, 1:] > 0.5
+
+
+MIRROR_X = torch.diag(torch.tensor([-1.0, 1.0, 1.0, 1.0]))
+
+
+def flip_relative_poses(ref_to_src: torch.Tensor, flip: torch.Tensor) -> torch.Tensor:
+    """Relative poses (B, 4, 4) of a triplet seen mirrored left-right where flip (B,) is true.
+
+    Mirroring the images mirrors the world in camera x: a point p becomes M p with M = diag(-1, 1, 1), so the
+    motion T that moved p moves M p by M T M."""
+    M = MIRROR_X.to(ref_to_src)
+    return torch.where(flip[:, None, None], M @ ref_to_src @ M, ref_to_src)

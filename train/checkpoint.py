@@ -24,6 +24,9 @@ def save_checkpoint(path: str | Path, model: DepthPoseModel, resolution: tuple[i
         "min_depth": float(model.min_depth),
         "max_depth": float(model.max_depth),
         "num_scales": int(model.depth_decoder.num_scales),
+        "depth_output": model.depth_output,
+        "pose_input": model.pose_input,
+        "translation_scale": float(model.pose_head.translation_scale),
         "config": config,
         "model": {k: v.detach().cpu() for k, v in model.state_dict().items()},
         **extra,
@@ -54,9 +57,15 @@ def load_checkpoint(path: str | Path, map_location="cpu") -> dict:
 def model_from_checkpoint(record: dict, path: str | Path = "checkpoint") -> DepthPoseModel:
     """Build the network described by a loaded checkpoint and load its weights (mismatch -> UserError)."""
     model = DepthPoseModel(num_scales=int(record.get("num_scales", 4)), min_depth=float(record["min_depth"]),
-                           max_depth=float(record["max_depth"]))
+                           max_depth=float(record["max_depth"]), **network_options(record))
     load_weights(model, record, path)
     return model
+
+
+def network_options(record: dict) -> dict:
+    """The DepthPoseModel options a checkpoint was trained with (older checkpoints: the paper's)."""
+    return {"depth_output": record.get("depth_output", "disparity"), "pose_input": record.get("pose_input", "pair"),
+            "translation_scale": float(record.get("translation_scale", 1.0))}
 
 
 def load_weights(model: DepthPoseModel, record: dict, path: str | Path = "checkpoint") -> None:

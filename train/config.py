@@ -6,6 +6,8 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from scenegen.errors import UserError
+from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
+from train.supervision import SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
 
@@ -41,8 +43,19 @@ class TrainConfig:
     # 750-3,000 steps (BENCHMARKS.md, "SSIM weight" and the domain-gap sections).
     ssim_alpha: float = 0.15
     smoothness: float = 1e-3          # lambda; scale s weighs lambda / 2**s
-    min_depth: float = 0.1
-    max_depth: float = 100.0
+    # Supervision from what synthetic frames know exactly (beyond the paper; real triplets never get it):
+    # "none" the paper's objective; "depth" adds a scale-invariant log loss on the exact depth; "depth+pose" a
+    # metric log loss, the known poses in the synthetic warps and a pose loss (train/objective.py).
+    supervision: str = "none"
+    # The depth loss is the variance of the log ratio (dimensionless, ~0.1-0.3 at the start), the photometric
+    # term a mean intensity error (~0.1); weighted 1:1, the depth loss's gradient on the depth head starts
+    # ~10x the photometric term's and ends ~2-3x (BENCHMARKS.md, "Supervision"): strong, not drowning it.
+    depth_weight: float = 1.0
+    pose_weight: float = 0.05         # the pose loss is metres + 50 x radians (train/supervision.py)
+    depth_output: str = "auto"        # disparity (the paper's), log, or auto: disparity for none, log otherwise
+    min_depth: float = 0.0            # 0: the output's default (disparity 0.1 m, log 1 m)
+    max_depth: float = 0.0            # 0: the output's default (disparity 100 m, log 1000 m)
+    pose_input: str = "pair"          # pair: (reference, matching image) per pose; triplet: all three (the paper's)
     num_scales: int = 4
     crop_min_scale: float = 0.8       # random crop keeps this fraction of each side at least (then resized back)
     flip_p: float = 0.5
@@ -50,9 +63,11 @@ class TrainConfig:
     contrast: float = 0.2
     saturation: float = 0.2
     hue: float = 0.1
-    val_fraction: float = 0.1         # last run of frames of each sequence held out for validation
+    val_data: list[str] = field(default_factory=list)  # held-out synthetic worlds (sequences or a dataset's val split)
+    val_fraction: float = 0.1         # without val_data: last run of frames of each sequence held out for validation
     val_every: int = 0                # steps between validations; 0: at the end of every epoch
     val_max_frames: int = 32          # validation frames scored per sequence (evenly spread)
+    val_smoothing: int = 3            # best.pt: where the mean of the last this-many validations peaks
     log_every: int = 10
     imagenet_weights: str = ""        # optional torchvision-layout resnet18 state dict file for the encoder
 
@@ -75,6 +90,18 @@ HELP_TEXTS = {
     "init": "checkpoint to start from (fine-tuning)",
     "resume": "continue the run in --out from its last.pt with identical results",
     "device": "auto, cpu or cuda",
+    "val_data": "held-out synthetic worlds for validation and the choice of best.pt (sequence folders or a dataset "
+                "folder, whose val split is taken); without it the last --val-fraction of each training sequence",
+    "supervision": "none (the paper's self-supervised objective), depth (+ scale-invariant log loss on the exact "
+                   "depth of synthetic frames) or depth+pose (+ metric depth loss, known poses, pose loss)",
+    "depth_weight": "weight of the depth loss beside the photometric term",
+    "pose_weight": "weight of the pose loss (metres + 50 x radians) with --supervision depth+pose",
+    "depth_output": "how the network's sigmoid becomes depth: disparity (the paper's), log, or auto "
+                    "(disparity with --supervision none, log otherwise)",
+    "min_depth": "smallest depth the network can output, metres (0 = the output's default: 0.1 disparity, 1 log)",
+    "max_depth": "largest depth the network can output, metres (0 = the output's default: 100 disparity, 1000 log)",
+    "pose_input": "pair (reference + one matching image per pose) or triplet (all three frames, the paper's)",
+    "val_smoothing": "best.pt is kept where the mean of the last this-many validation figures is best",
     "precision": "fp32, or bf16 (network under bfloat16 autocast; warp and losses stay fp32; 1.4x faster on "
                  "CPUs with AVX512-BF16, see BENCHMARKS.md)",
 }
@@ -121,6 +148,40 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError(f"--device {cfg.device} is not one of auto, cpu, cuda")
     if cfg.precision not in ("fp32", "bf16"):
         raise UserError(f"--precision {cfg.precision} is not one of fp32, bf16")
-    if not 0 < cfg.min_depth < cfg.max_depth:
-        raise UserError("min_depth must be positive and below max_depth")
+    if cfg.supervision not in SUPERVISION_MODES:
+        raise UserError(f"--supervision {cfg.supervision} is not one of {', '.join(SUPERVISION_MODES)}")
+    if cfg.depth_output not in ("auto",) + DEPTH_OUTPUTS:
+        raise UserError(f"--depth-output {cfg.depth_output} is not one of auto, {', '.join(DEPTH_OUTPUTS)}")
+    if cfg.pose_input not in POSE_INPUTS:
+        raise UserError(f"--pose-input {cfg.pose_input} is not one of {', '.join(POSE_INPUTS)}")
+    if cfg.supervision != "none" and not cfg.data:
+        raise UserError(f"--supervision {cfg.supervision} learns from synthetic frames; give them with --data")
+    if not (cfg.depth_weight >= 0 and cfg.pose_weight >= 0):
+        raise UserError("--depth-weight and --pose-weight must be 0 or more")
+    if cfg.val_smoothing < 1:
+        raise UserError("--val-smoothing must be at least 1")
+    low, high = depth_range(cfg)
+    if not 0 < low < high:
+        raise UserError(f"--min-depth {low} must be positive and below --max-depth {high}")
     return cfg
+
+
+DEFAULT_DEPTH_RANGE = {"disparity": (0.1, 100.0), "log": (1.0, 1000.0)}
+
+
+def depth_output(cfg: TrainConfig) -> str:
+    """The output mapping the run uses: the paper's disparity without supervision, log depth with it."""
+    if cfg.depth_output != "auto":
+        return cfg.depth_output
+    return "disparity" if cfg.supervision == "none" else "log"
+
+
+def depth_range(cfg: TrainConfig) -> tuple[float, float]:
+    """(min, max) depth of the network's output in metres: the flags, or the output's defaults where they are 0."""
+    low, high = DEFAULT_DEPTH_RANGE[depth_output(cfg)]
+    return (cfg.min_depth or low), (cfg.max_depth or high)
+
+
+def translation_scale(cfg: TrainConfig) -> float:
+    """The pose head's translation scale: metres where known poses teach metric motion, else the paper's."""
+    return 100.0 if cfg.supervision == "depth+pose" else 1.0

@@ -1,5 +1,6 @@
 """Training data from sequence folders: frames resized to the training resolution (cached), triplets per
-sequence with a held-out run of frames, the epoch order (with --mix), and batches of triplets."""
+sequence with a held-out run of frames, the epoch order (with --mix), and batches of triplets (with the
+reference's exact depth and the triplet's camera poses where a synthetic sequence has them)."""
 
 from __future__ import annotations
 
@@ -50,6 +51,29 @@ class SequenceSource:
                                                              reducing_gap=2.0))
             self._cache[pos] = rgb
         return self._cache[pos]
+
+    def depth_at(self, pos: int) -> tuple[np.ndarray, np.ndarray]:
+        """(H, W) float32 planar depth and (H, W) bool validity of a frame at the training resolution.
+
+        Nearest-neighbour resampling (PIL's NEAREST takes the source pixel whose area holds the target pixel's
+        centre), so every value is an exact depth of the surface seen near that pixel, never a blend across an
+        edge. Valid: the mask says surface, and the depth is finite, positive and below the maximum depth."""
+        key = -1 - pos
+        if key not in self._cache:
+            depth, mask = self.sequence.depth(pos), self.sequence.mask(pos)
+            valid = mask & np.isfinite(depth) & (depth > 0) & (depth < (self.sequence.max_depth or np.inf))
+            if depth.shape != (self.height, self.width):
+                size = (self.width, self.height)
+                depth = np.asarray(Image.fromarray(depth.astype(np.float32), mode="F").resize(size, Image.Resampling.NEAREST))
+                valid = np.asarray(Image.fromarray(valid).resize(size, Image.Resampling.NEAREST))
+            self._cache[key] = (np.where(valid, depth, 0.0).astype(np.float32), valid.astype(bool))
+        return self._cache[key]
+
+    @property
+    def supervisable(self) -> bool:
+        """Exact depth and poses exist: a synthetic sequence with depth and a pose for every frame."""
+        return (not self.is_real and self.sequence.has_depth()
+                and all(f.camera_to_world is not None for f in self.sequence.frames))
 
     def val_frames(self, limit: int) -> list[int]:
         """Up to `limit` held-out positions, evenly spread."""
@@ -116,30 +140,48 @@ def epoch_order(n_synthetic: int, n_real: int, mix: float | None, seed: int, epo
 
 
 class TripletData:
-    """All training sequences; items are triplets with their augmentation draw, batches are stacked tensors."""
+    """All training sequences; items are triplets with their augmentation draw, batches are stacked tensors.
+
+    With supervised=True every item also carries the reference's depth and validity at the training resolution
+    and the three camera-to-world poses, with flags saying whether they are known (synthetic) or not (real)."""
 
     def __init__(self, synthetic: list[SequenceSource], real: list[SequenceSource], mix: float | None,
-                 seed: int, augment: AugmentSettings | None):
+                 seed: int, augment: AugmentSettings | None, supervised: bool = False):
         self.sources = synthetic + real
         self.pools: list[list[tuple[int, int]]] = [[], []]
         for s_id, src in enumerate(self.sources):
             self.pools[int(src.is_real)].extend((s_id, t) for t in range(len(src.train_triplets)))
-        self.mix, self.seed, self.augment = mix, seed, augment
+        self.mix, self.seed, self.augment, self.supervised = mix, seed, augment, supervised
 
     def epoch_items(self, epoch: int) -> list[tuple[int, int]]:
         """(source id, triplet id) of every item of the epoch, in order."""
         order = epoch_order(len(self.pools[0]), len(self.pools[1]), self.mix, self.seed, epoch)
         return [self.pools[pool][i] for pool, i in order]
 
-    def item(self, source_id: int, triplet: tuple[int, int, int], aug_key: tuple[int, ...] | None):
-        """(3, 3, H, W) uint8 [left, reference, right], (3, 3) K, (9,) augmentation parameters."""
+    def item(self, source_id: int, triplet: tuple[int, int, int], aug_key: tuple[int, ...] | None) -> dict:
+        """images (3, 3, H, W) uint8 [left, reference, right], K (3, 3), params (9,) augmentation parameters;
+        supervised: depth (1, H, W) and depth_valid (1, H, W) of the reference, poses (3, 4, 4) camera-to-world,
+        supervised (bool: depth and poses are known)."""
         src = self.sources[source_id]
         frames = np.stack([src.frame(p) for p in triplet]).transpose(0, 3, 1, 2)
         if aug_key is None or self.augment is None:
             params = identity_params(src.width, src.height)
         else:
             params = draw_params(np.random.default_rng([self.seed, *aug_key]), self.augment, src.width, src.height)
-        return torch.from_numpy(np.ascontiguousarray(frames)), torch.from_numpy(src.K).float(), torch.from_numpy(params)
+        out = {"images": torch.from_numpy(np.ascontiguousarray(frames)), "K": torch.from_numpy(src.K).float(),
+               "params": torch.from_numpy(params)}
+        if self.supervised:
+            known = src.supervisable
+            if known:
+                depth, valid = src.depth_at(triplet[1])
+                poses = np.stack([src.sequence.frames[p].camera_to_world for p in triplet])
+            else:
+                depth, valid = np.zeros((src.height, src.width), np.float32), np.zeros((src.height, src.width), bool)
+                poses = np.broadcast_to(np.eye(4), (3, 4, 4))
+            out.update(depth=torch.from_numpy(depth)[None], depth_valid=torch.from_numpy(valid)[None],
+                       poses=torch.from_numpy(np.ascontiguousarray(poses, dtype=np.float32)),
+                       supervised=torch.tensor(known))
+        return out
 
     def batch(self, epoch: int, positions: range, items: list[tuple[int, int]]) -> dict[str, torch.Tensor]:
         """Stacked training batch of the items at `positions` of the epoch (augmentation keyed by epoch, position)."""
@@ -154,6 +196,5 @@ class TripletData:
             yield collate(parts[i:i + batch_size])
 
 
-def collate(parts) -> dict[str, torch.Tensor]:
-    images, K, params = zip(*parts)
-    return {"images": torch.stack(images), "K": torch.stack(K), "params": torch.stack(params)}
+def collate(parts: list[dict]) -> dict[str, torch.Tensor]:
+    return {key: torch.stack([p[key] for p in parts]) for key in parts[0]}

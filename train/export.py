@@ -8,7 +8,7 @@ from pathlib import Path
 
 import torch
 
-from scenegen.atomic import temporary_sibling
+from scenegen.atomic import atomic_path
 from train.checkpoint import load_checkpoint, model_from_checkpoint
 from train.networks import DepthOnly
 from train.quantize import calibration_batches, quantize_int8
@@ -30,8 +30,7 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
     net = DepthOnly(model_from_checkpoint(record, checkpoint)).eval()
     dummy = torch.rand(1, 3, height, width)
     onnx_path = Path(onnx_path)
-    tmp = temporary_sibling(onnx_path)
-    try:
+    with atomic_path(onnx_path) as tmp:
         # The TorchScript exporter (dynamo=False): the dynamo exporter needs onnxscript, which is not installed.
         torch.onnx.export(net, (dummy,), str(tmp), input_names=["image"], output_names=["depth"],
                           opset_version=OPSET, dynamo=False)
@@ -42,12 +41,8 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
         for key, value in {"architecture": record["architecture"], "resolution": json.dumps([width, height]),
                            "input": "image (1, 3, H, W) RGB in [0, 1]", "output": "depth (1, 1, H, W) metres",
                            "min_depth": str(record["min_depth"]), "max_depth": str(record["max_depth"]),
-                           "precision": precision}.items():
+                           "depth_output": record.get("depth_output", "disparity"), "precision": precision}.items():
             entry = model.metadata_props.add()
             entry.key, entry.value = key, value
         onnx.save(model, str(tmp))
-        tmp.replace(onnx_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return onnx_path

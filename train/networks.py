@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -11,12 +13,27 @@ from train.warp import pose_vector_to_matrix
 
 ARCHITECTURE = "resnet18-unet-posegap-v1"
 DECODER_CHANNELS = (16, 32, 64, 128, 256)
+# How a head's sigmoid output s in [0, 1] becomes depth:
+# - "disparity" (the paper's, after Monodepth2): linear in inverse depth between 1 / max and 1 / min. With
+#   0.1-100 m, 30-100 m (most of an aerial frame) is s in [0, 0.0023], where the sigmoid saturates.
+# - "log": linear in log depth, depth = min * (max / min) ** s: every ratio of depths gets the same share of
+#   the range, so 1-1000 m puts 30 m at s = 0.49 and 300 m at 0.83.
+DEPTH_OUTPUTS = ("disparity", "log")
 
 
 def disparity_to_depth(disp: torch.Tensor, min_depth: float, max_depth: float) -> torch.Tensor:
     """Sigmoid output in [0, 1] -> depth in [min_depth, max_depth] through disparity (Monodepth2's mapping)."""
     min_disp, max_disp = 1.0 / max_depth, 1.0 / min_depth
     return 1.0 / (min_disp + (max_disp - min_disp) * disp)
+
+
+def sigmoid_to_depth(s: torch.Tensor, min_depth: float, max_depth: float, output: str = "disparity") -> torch.Tensor:
+    """Sigmoid output (any shape) in [0, 1] -> depth in metres by the named mapping (DEPTH_OUTPUTS)."""
+    if output == "disparity":
+        return disparity_to_depth(s, min_depth, max_depth)
+    if output == "log":
+        return min_depth * torch.exp(s * math.log(max_depth / min_depth))
+    raise ValueError(f"unknown depth output {output!r}; expected one of {DEPTH_OUTPUTS}")
 
 
 class ConvBlock(nn.Module):
@@ -63,55 +80,80 @@ class DepthDecoder(nn.Module):
         return [disps[s] for s in range(self.num_scales)]
 
 
-class PoseHead(nn.Module):
-    """Deepest encoder features of reference and matching image, concatenated -> (B, 6) axis-angle + translation.
+POSE_INPUTS = ("pair", "triplet")
 
-    Input: two (B, 512, h, w) maps. Output: (B, 3) axis-angle and (B, 3) translation of the transform that
-    takes points from the reference camera to the matching camera. Global average pooling at the end; the
-    0.01 output scale (Monodepth2) keeps the first poses near identity.
+
+class PoseHead(nn.Module):
+    """Deepest encoder features of n_inputs images, concatenated -> n_poses (axis-angle, translation) pairs.
+
+    "pair" (n_inputs 2, n_poses 1): (reference, matching image) -> the pose of that one matching image.
+    "triplet" (n_inputs 3, n_poses 2; the paper's): (left, reference, right) -> both poses in one pass.
+    Input: n_inputs (B, 512, h, w) maps. Output: n_poses tuples of (B, 3) axis-angle and (B, 3) translation of
+    the transform that takes points from the reference camera to the matching camera. Global average pooling
+    at the end; the 0.01 output scale (Monodepth2) keeps the first poses near identity. translation_scale
+    multiplies the translation further (1 for the paper; 100 makes the outputs metres at the same init, for
+    learning metric motion from known poses).
     """
 
-    def __init__(self, channels: int = RESNET18_CHANNELS[-1]):
+    def __init__(self, channels: int = RESNET18_CHANNELS[-1], n_inputs: int = 2, n_poses: int = 1,
+                 translation_scale: float = 1.0):
         super().__init__()
+        self.n_poses, self.translation_scale = n_poses, float(translation_scale)
         self.net = nn.Sequential(
-            nn.Conv2d(2 * channels, 256, 1), nn.ReLU(inplace=True),
+            nn.Conv2d(n_inputs * channels, 256, 1), nn.ReLU(inplace=True),
             nn.Conv2d(256, 256, 3, padding=1), nn.ReLU(inplace=True),
             nn.Conv2d(256, 256, 3, padding=1), nn.ReLU(inplace=True),
-            nn.Conv2d(256, 6, 1),
+            nn.Conv2d(256, 6 * n_poses, 1),
         )
 
-    def forward(self, ref_features: torch.Tensor, src_features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        out = 0.01 * self.net(torch.cat([ref_features, src_features], dim=1)).float().mean(dim=(2, 3))
-        return out[:, :3], out[:, 3:]
+    def forward(self, *features: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        out = 0.01 * self.net(torch.cat(features, dim=1)).float().mean(dim=(2, 3))
+        return [(out[:, 6 * k:6 * k + 3], self.translation_scale * out[:, 6 * k + 3:6 * k + 6])
+                for k in range(self.n_poses)]
 
 
 class DepthPoseModel(nn.Module):
     """Shared encoder + depth decoder + pose head; the depth path alone is what inference and export use."""
 
-    def __init__(self, num_scales: int = 4, min_depth: float = 0.1, max_depth: float = 100.0):
+    def __init__(self, num_scales: int = 4, min_depth: float = 0.1, max_depth: float = 100.0,
+                 depth_output: str = "disparity", pose_input: str = "pair", translation_scale: float = 1.0):
         super().__init__()
+        if depth_output not in DEPTH_OUTPUTS:
+            raise ValueError(f"unknown depth output {depth_output!r}; expected one of {DEPTH_OUTPUTS}")
+        if pose_input not in POSE_INPUTS:
+            raise ValueError(f"unknown pose input {pose_input!r}; expected one of {POSE_INPUTS}")
         self.encoder = ResNet18Encoder()
         self.depth_decoder = DepthDecoder(num_scales=num_scales)
-        self.pose_head = PoseHead()
-        self.min_depth, self.max_depth = float(min_depth), float(max_depth)
+        self.pose_input = pose_input
+        self.pose_head = (PoseHead(n_inputs=3, n_poses=2, translation_scale=translation_scale) if pose_input == "triplet"
+                          else PoseHead(translation_scale=translation_scale))
+        self.min_depth, self.max_depth, self.depth_output = float(min_depth), float(max_depth), depth_output
+
+    def to_depth(self, s: torch.Tensor) -> torch.Tensor:
+        """A head's sigmoid output -> depth in metres (this model's mapping and range)."""
+        return sigmoid_to_depth(s, self.min_depth, self.max_depth, self.depth_output)
 
     def forward(self, triplets: torch.Tensor):
         """Training forward pass. triplets (B, 3, 3, H, W): (left, reference, right) network input ->
-        (disparities [(B, 1, H/2**s, W/2**s)] of the reference, [ref->left, ref->right] poses (B, 4, 4)).
+        (sigmoid outputs [(B, 1, H/2**s, W/2**s)] of the reference, [ref->left, ref->right] poses (B, 4, 4)).
 
         It is `forward` (not a helper beside it) so that DistributedDataParallel sees the whole step."""
         B, T, C, H, W = triplets.shape
         feats = self.encoder(triplets.reshape(B * T, C, H, W))
         feats = [f.reshape(B, T, *f.shape[1:]) for f in feats]
         disps = self.depth_decoder([f[:, 1] for f in feats])
-        vectors = [self.pose_head(feats[-1][:, 1], feats[-1][:, j]) for j in (0, 2)]
+        deepest = feats[-1]
+        if self.pose_input == "triplet":
+            vectors = self.pose_head(deepest[:, 0], deepest[:, 1], deepest[:, 2])
+        else:
+            vectors = [self.pose_head(deepest[:, 1], deepest[:, j])[0] for j in (0, 2)]
         with torch.autocast(triplets.device.type, enabled=False):  # rotations in float32 under any autocast
             poses = [pose_vector_to_matrix(*v) for v in vectors]
         return disps, poses
 
     def depth(self, images: torch.Tensor) -> torch.Tensor:
         """(B, 3, H, W) in [0, 1] -> (B, 1, H, W) depth in metres (finest scale)."""
-        return disparity_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth)
+        return self.to_depth(self.depth_decoder(self.encoder(images))[0])
 
 
 class DepthOnly(nn.Module):
@@ -120,7 +162,8 @@ class DepthOnly(nn.Module):
     def __init__(self, model: DepthPoseModel):
         super().__init__()
         self.encoder, self.depth_decoder = model.encoder, model.depth_decoder
-        self.min_depth, self.max_depth = model.min_depth, model.max_depth
+        self.min_depth, self.max_depth, self.depth_output = model.min_depth, model.max_depth, model.depth_output
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return disparity_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth)
+        return sigmoid_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth,
+                                self.depth_output)

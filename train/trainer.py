@@ -11,19 +11,23 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from render.sequence import Sequence, read_sequence
 from scenegen.atomic import atomic_write_json
 from scenegen.config import to_json
+from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, image_metrics
 from scenegen.errors import UserError
 from train.augment import AugmentSettings
 from train.checkpoint import load_checkpoint, load_weights, save_checkpoint
-from train.config import TrainConfig, parse_resolution, validate
+from train.config import TrainConfig, depth_output, depth_range, parse_resolution, translation_scale, validate
 from train.datasets import TripletData, open_source
 from train.distributed import Processes, start_processes
+from train.inference import images_to_tensor
 from train.networks import ARCHITECTURE, DepthPoseModel
-from train.objective import ObjectiveSettings, self_supervised_loss
+from train.objective import ObjectiveSettings, training_loss
 from train.resnet import load_imagenet_weights
 from train.runlog import MetricsLog, plot_curves, progress_line
 
+LOGGED_LOSSES = ("loss", "photometric", "smoothness", "depth", "pose")
 # Settings that may change between a run and its --resume (they do not change the numbers).
 RESUME_MAY_CHANGE = {"resume", "epochs", "max_steps", "device", "log_every", "val_every"}
 
@@ -35,13 +39,22 @@ def pick_device(name: str) -> torch.device:
 
 
 class Validator:
-    """The validation figure: median-scaled delta<1.25 on held-out synthetic frames with depth (higher is
-    better) or, where no held-out frame has depth, the photometric loss of held-out triplets (lower is better)."""
+    """The validation figure and the choice of best.pt.
 
-    def __init__(self, data: TripletData, cfg: TrainConfig, settings: ObjectiveSettings):
+    The figure: median-scaled delta<1.25 on synthetic frames with exact depth (higher is better): every frame of
+    the --val-data worlds (up to val_max_frames each, evenly spread), or without them the held-out last run of
+    each training sequence; where no such frame exists, the photometric loss of held-out triplets (lower is
+    better); else the training loss. A single validation swings with the frames it happens to see, so best.pt
+    is chosen on the mean of the last val_smoothing figures, not on one peak."""
+
+    def __init__(self, data: TripletData, val_sequences: list[Sequence], cfg: TrainConfig, settings: ObjectiveSettings):
         self.data, self.cfg, self.settings = data, cfg, settings
-        self.depth_frames = [(src, pos) for src in data.sources if not src.is_real and src.sequence.has_depth()
-                             for pos in src.val_frames(cfg.val_max_frames)]
+        self.width, self.height = parse_resolution(cfg.resolution)
+        if val_sequences:
+            self.depth_frames = [(seq, pos) for seq in val_sequences for pos in evenly_spread(len(seq), cfg.val_max_frames)]
+        else:
+            self.depth_frames = [(src.sequence, pos) for src in data.sources
+                                 if not src.is_real and src.sequence.has_depth() for pos in src.val_frames(cfg.val_max_frames)]
         self.has_triplets = any(src.val_triplets for src in data.sources)
         if self.depth_frames:
             self.metric, self.higher_is_better = "val_delta_1.25", True
@@ -49,43 +62,80 @@ class Validator:
             self.metric, self.higher_is_better = "val_photometric", False
         else:
             self.metric, self.higher_is_better = "train_loss_epoch_mean", False
+        self.history: list[float] = []
 
     def better(self, value: float, best: float | None) -> bool:
         return best is None or (value > best if self.higher_is_better else value < best)
 
-    @torch.no_grad()
-    def __call__(self, model: DepthPoseModel, device, recent_train_loss: float) -> float:
-        from scenegen.depth_metrics import image_metrics
+    def smoothed(self, value: float) -> float:
+        """Record a figure; the mean of the last val_smoothing figures (NaN while any of them is NaN)."""
+        self.history.append(value)
+        return float(np.mean(self.history[-self.cfg.val_smoothing:]))
 
+    @torch.no_grad()
+    def __call__(self, model: DepthPoseModel, device, recent_train_loss: float) -> dict[str, float]:
+        """{"value": the figure, plus "metric_delta_1.25" (unscaled) where depth frames are scored}."""
         model.eval()
         try:
             if self.depth_frames:
-                scores = []
-                for src, pos in self.depth_frames:
-                    image = torch.from_numpy(src.frame(pos).copy()).permute(2, 0, 1)[None].float().to(device) / 255.0
-                    gt, mask = src.sequence.depth(pos), src.sequence.mask(pos)
-                    pred = F.interpolate(model.depth(image), size=gt.shape, mode="bilinear", align_corners=False)
-                    m = image_metrics(pred[0, 0].cpu().numpy(), gt, mask, max_depth=self.cfg.max_depth)
-                    if m is not None:
-                        scores.append(m["delta_1.25"])
-                return float(np.mean(scores)) if scores else float("nan")
+                return self._depth_scores(model, device)
             if self.has_triplets:
-                values = [float(self_supervised_loss(model, b, self.settings, device, augment=False)["photometric"])
+                values = [float(training_loss(model, b, self.settings, device, augment=False)["photometric"])
                           for b in self.data.validation_batches(self.cfg.batch_size)]
-                return float(np.mean(values))
-            return recent_train_loss
+                return {"value": float(np.mean(values))}
+            return {"value": recent_train_loss}
         finally:
             model.train()
 
+    def _depth_scores(self, model: DepthPoseModel, device) -> dict[str, float]:
+        scaled, metric = [], []
+        for start in range(0, len(self.depth_frames), VAL_BATCH):
+            chunk = self.depth_frames[start:start + VAL_BATCH]
+            images = images_to_tensor([seq.rgb(pos) for seq, pos in chunk], (self.width, self.height), device)
+            preds = model.depth(images)
+            for (seq, pos), pred in zip(chunk, preds):
+                gt, mask = seq.depth(pos), seq.mask(pos)
+                pred = F.interpolate(pred[None], size=gt.shape, mode="bilinear", align_corners=False)[0, 0].cpu().numpy()
+                max_depth = float(seq.max_depth or DEFAULT_MAX_DEPTH)
+                m = image_metrics(pred, gt, mask, max_depth=max_depth)
+                if m is not None:
+                    scaled.append(m["delta_1.25"])
+                    metric.append(image_metrics(pred, gt, mask, max_depth=max_depth, median_scaling=False)["delta_1.25"])
+        if not scaled:
+            return {"value": float("nan")}
+        return {"value": float(np.mean(scaled)), "metric_delta_1.25": float(np.mean(metric))}
 
-def build_data(cfg: TrainConfig) -> TripletData:
+
+VAL_BATCH = 16
+
+
+def evenly_spread(n: int, limit: int) -> list[int]:
+    """Up to `limit` of the positions 0..n-1, evenly spread (all of them when n <= limit)."""
+    if n <= limit:
+        return list(range(n))
+    return sorted(set(np.linspace(0, n - 1, limit).round().astype(int).tolist()))
+
+
+def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence]]:
+    """The training triplets and the validation worlds (empty: validate on held-out runs of the training data)."""
     width, height = parse_resolution(cfg.resolution)
+    val_sequences = [read_sequence(f) for f in cfg.val_data]
+    for seq in val_sequences:
+        if not seq.has_depth():
+            raise UserError(f"--val-data {seq.folder} has no depth; validation worlds must be synthetic sequences")
+    val_fraction = 0.0 if val_sequences else cfg.val_fraction
     open_ = lambda folder, real: open_source(folder, width, height, cfg.frame_offset, cfg.target_flow,
-                                             cfg.val_fraction, real)
+                                             val_fraction, real)
     synthetic = [open_(f, False) for f in cfg.data]
     real = [open_(f, True) for f in cfg.real]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
-    return TripletData(synthetic, real, cfg.mix, cfg.seed, augment)
+    return TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none"), val_sequences
+
+
+def build_model(cfg: TrainConfig) -> DepthPoseModel:
+    low, high = depth_range(cfg)
+    return DepthPoseModel(cfg.num_scales, low, high, depth_output=depth_output(cfg), pose_input=cfg.pose_input,
+                          translation_scale=translation_scale(cfg))
 
 
 def _check_resume_config(saved: dict, cfg: TrainConfig, path: Path) -> None:
@@ -124,12 +174,13 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
         raise UserError(f"{out} already holds a run (last.pt); add --resume to continue it or choose another --out")
     procs.barrier()  # every process has checked the folder before rank 0 writes into it
 
-    data = build_data(cfg)
-    settings = ObjectiveSettings(cfg.ssim_alpha, cfg.smoothness, bf16=cfg.precision == "bf16")
-    validator = Validator(data, cfg, settings)
+    data, val_sequences = build_data(cfg)
+    settings = ObjectiveSettings(cfg.ssim_alpha, cfg.smoothness, bf16=cfg.precision == "bf16",
+                                 supervision=cfg.supervision, depth_weight=cfg.depth_weight, pose_weight=cfg.pose_weight)
+    validator = Validator(data, val_sequences, cfg, settings)
 
     torch.manual_seed(cfg.seed)
-    model = DepthPoseModel(cfg.num_scales, cfg.min_depth, cfg.max_depth)
+    model = build_model(cfg)
     if cfg.imagenet_weights:
         load_imagenet_weights(model.encoder, cfg.imagenet_weights)
     if cfg.init and resume_record is None:
@@ -145,6 +196,7 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
         optimizer.load_state_dict(resume_record["optimizer"])
         step, epoch, position = resume_record["step"], resume_record["epoch"], resume_record["position"]
         best, best_step = resume_record.get("best"), resume_record.get("best_step")
+        validator.history = list(resume_record.get("val_history", []))
         saved_step = step
         torch.set_rng_state(resume_record["rng_torch"])
         metrics.truncate_after(step)
@@ -172,7 +224,7 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
     def save_last():
         save_checkpoint(last_path, model, (width, height), config_json, optimizer=optimizer.state_dict(),
                         step=step, epoch=epoch, position=position, best=best, best_step=best_step,
-                        rng_torch=torch.get_rng_state())
+                        val_history=validator.history, rng_torch=torch.get_rng_state())
 
     def validate_and_save(recent_loss: float):
         nonlocal saved_step
@@ -183,17 +235,20 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
 
     def validate_and_save_main(recent_loss: float):
         nonlocal best, best_step
-        value = validator(model, device, recent_loss)
-        improved = math.isfinite(value) and validator.better(value, best)
+        scores = validator(model, device, recent_loss)
+        value = scores["value"]
+        smoothed = validator.smoothed(value)
+        improved = math.isfinite(smoothed) and validator.better(smoothed, best)
         if improved:
-            best, best_step = value, step
+            best, best_step = smoothed, step
             save_checkpoint(best_path, model, (width, height), config_json, step=step,
-                            validation={"metric": validator.metric, "value": value})
+                            validation={"metric": validator.metric, "value": value, "smoothed": smoothed})
         metrics.append({"kind": "val", "step": step, "epoch": epoch, "metric": validator.metric, "value": value,
-                        "best": best})
+                        "smoothed": smoothed, "best": best, **{k: v for k, v in scores.items() if k != "value"}})
         save_last()
         plot_curves(metrics.records(), out / "curves.png")
-        log(f"validation at step {step}: {validator.metric} {value:.4f}" + ("  (best so far)" if improved else ""))
+        log(f"validation at step {step}: {validator.metric} {value:.4f} (mean of last {validator.cfg.val_smoothing}: "
+            f"{smoothed:.4f})" + ("  (best so far)" if improved else ""))
 
     start_time, start_step, epoch_losses = time.perf_counter(), step, []
     while epoch < cfg.epochs and step < total_steps:
@@ -202,9 +257,9 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
             positions = range(position, min(position + cfg.batch_size, len(items)))
             t0 = time.perf_counter()
             batch = data.batch(epoch, procs.share(positions), items)
-            losses = self_supervised_loss(stepper, batch, settings, device)
+            losses = training_loss(stepper, batch, settings, device)
             loss = losses["loss"]
-            reported = procs.mean(torch.stack([losses[k].detach() for k in ("loss", "photometric", "smoothness")]))
+            reported = procs.mean(torch.stack([losses[k].detach() for k in LOGGED_LOSSES]))
             if not torch.isfinite(reported[0]):
                 kept = f"the last good checkpoint {last_path} is kept" if last_path.is_file() else "no checkpoint was written yet"
                 raise UserError(f"the loss became {float(reported[0])} at step {step + 1} (epoch {epoch + 1}); training stopped and "
@@ -214,9 +269,8 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
             optimizer.step()
             step, position = step + 1, positions.stop
             dt = time.perf_counter() - t0
-            record = {"kind": "train", "step": step, "epoch": epoch, "loss": float(reported[0]),
-                      "photometric": float(reported[1]), "smoothness": float(reported[2]),
-                      "triplets_per_s": len(positions) / dt}
+            record = {"kind": "train", "step": step, "epoch": epoch,
+                      **{k: float(v) for k, v in zip(LOGGED_LOSSES, reported)}, "triplets_per_s": len(positions) / dt}
             if procs.is_main:
                 metrics.append(record)
             epoch_losses.append(record["loss"])
