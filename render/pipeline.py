@@ -7,6 +7,7 @@ interrupted run with the same settings is resumed rather than overwritten.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import sys
 import time
@@ -40,6 +41,7 @@ class PreparedJob:
     trajectory: Trajectory
     out: Path
     resume: bool
+    edit: object = None         # the SceneSpec edit of a dataset variant (see prepare), or None
 
 
 def _check_output_folder(out: Path, fingerprint: str) -> bool:
@@ -69,14 +71,24 @@ def _ensure_writable(out: Path) -> None:
         raise UserError(f"cannot write to the output folder {out} ({exc.strerror}); choose another --out") from exc
 
 
-def prepare(cfg: RenderConfig) -> PreparedJob:
-    """Validate, build the world and plan the flight; touches no file."""
+def _fingerprint(cfg: RenderConfig, edit) -> str:
+    if edit is None:
+        return cfg.fingerprint()
+    return hashlib.sha256((cfg.fingerprint() + json.dumps(edit.describe(), sort_keys=True)).encode()).hexdigest()[:16]
+
+
+def prepare(cfg: RenderConfig, edit=None) -> PreparedJob:
+    """Validate, build the world and plan the flight; touches no file. ``edit`` (``apply(spec) -> spec`` and
+    ``describe() -> dict``, e.g. scenegen.dataset.variants.BuildingRemoval) changes the world after the
+    flight is planned, so that a dataset variant flies the trajectory of the unchanged world."""
     cfg.validate()
     out = Path(cfg.out or cfg.default_out())
-    resume = _check_output_folder(out, cfg.fingerprint())
-    spec = build_world(cfg.scene, cfg.seed, cfg.world)
-    trajectory = make_trajectory(cfg.trajectory, spec, cfg.intrinsics(), cfg.frames, cfg.seed, cfg.flight)
-    return PreparedJob(cfg, spec, spec.content_hash(), trajectory, out, resume)
+    resume = _check_output_folder(out, _fingerprint(cfg, edit))
+    spec = planned_on = build_world(cfg.scene, cfg.seed, cfg.world)
+    if edit is not None:
+        spec = edit.apply(planned_on)
+    trajectory = make_trajectory(cfg.trajectory, planned_on, cfg.intrinsics(), cfg.frames, cfg.seed, cfg.flight)
+    return PreparedJob(cfg, spec, spec.content_hash(), trajectory, out, resume, edit)
 
 
 def finish_frame(raw_rgb: np.ndarray, raw_depth: np.ndarray, job: PreparedJob, i: int):
@@ -106,7 +118,8 @@ def _meta(job: PreparedJob, engine) -> dict:
         "sun": to_json(job.spec.sun), "sky": to_json(job.spec.sky), "weather": to_json(job.spec.weather),
         "project_version": project_version,
         "config": to_json(cfg),
-        "config_fingerprint": cfg.fingerprint(),
+        "config_fingerprint": _fingerprint(cfg, job.edit),
+        **({"world_edit": job.edit.describe()} if job.edit is not None else {}),
         "command": " ".join(["scenegen"] + sys.argv[1:]) if sys.argv and "scenegen" in sys.argv[0] else None,
     }
 
@@ -118,9 +131,9 @@ def _progress(n: int, done: int, seconds: list[float]) -> None:
           file=sys.stderr, flush=True)
 
 
-def render_sequence(cfg: RenderConfig, quiet: bool = False) -> Path:
+def render_sequence(cfg: RenderConfig, quiet: bool = False, edit=None) -> Path:
     """Render the sequence described by cfg; returns the sequence folder."""
-    job = prepare(cfg)
+    job = prepare(cfg, edit)
     out, traj = job.out, job.trajectory
     if job.resume and not (out / INCOMPLETE_MARKER).exists() and (out / "cameras.json").is_file():
         if not quiet:

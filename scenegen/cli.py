@@ -18,6 +18,7 @@ from scenegen.errors import UserError
 COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("scenegen.commands.render", "render a sequence (RGB + exact depth) of a generated world"),
     "build": ("scenegen.commands.build", "generate a world only and write it as a mesh (.glb)"),
+    "dataset": ("scenegen.commands.dataset", "render a dataset plan (many sequences) in parallel, locally or on Ray"),
     "compare-engines": ("render.compare", "render the same frames with Cycles and Mitsuba and compare depth"),
     "import-real": ("train.import_real", "turn a folder of photos or a video into a sequence folder"),
     "train": ("train.cli_train", "train the self-supervised depth network"),

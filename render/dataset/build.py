@@ -1,0 +1,175 @@
+"""build_dataset: check the plan, skip what is complete, run the rest on a pool or on Ray, keep the manifest.
+
+Order matters for "bad input loses nothing": the plan, every task's render settings and the output
+folder are checked before anything is written; the folder is locked while a run writes it; the
+manifest is rewritten atomically after every task. A rerun of the same plan into the same folder
+skips the sequences the manifest records as complete; partial sequences resume from their first
+missing frame (render.pipeline); a task that fails is retried and finally reported with its seed,
+without stopping the others.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import Counter, deque
+from pathlib import Path
+
+from render.config import RenderConfig
+from render.dataset.progress import Progress
+from render.sequence import INCOMPLETE_MARKER
+from scenegen.atomic import atomic_write_bytes, folder_lock
+from scenegen.config import build_dataclass
+from scenegen.dataset.manifest import MANIFEST, new_manifest, read_manifest, write_manifest
+from scenegen.dataset.plan import Plan, load_plan
+from scenegen.dataset.tasks import SEQUENCES_DIR, Task, plan_tasks
+from scenegen.errors import UserError
+
+LOGS_DIR = "logs"
+PLAN_COPY = "plan.toml"
+HEARTBEAT_S = 30.0
+_OWN_ENTRIES = {MANIFEST, PLAN_COPY, SEQUENCES_DIR, LOGS_DIR}
+
+
+class TasksFailed(UserError):
+    """Some sequences failed after their retries; the others are complete and recorded."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, manifest: dict):
+        super().__init__(message)
+        self.manifest = manifest
+
+
+def check_tasks(tasks: list[Task], where: str) -> None:
+    """Build and validate every task's RenderConfig: a bad [render] setting fails before anything is written."""
+    for task in tasks:
+        build_dataclass(RenderConfig, task.render_values(), f"[render] of {where}").validate()
+
+
+def check_options(workers: int | None, ray_address: str | None, retries: int) -> None:
+    if workers is not None and workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+    if workers is not None and ray_address:
+        raise UserError("--workers and --ray do not go together: on Ray the cluster's CPUs decide how many run")
+    if retries < 0:
+        raise UserError(f"--retries must be 0 or more, got {retries}")
+
+
+def existing_manifest(root: Path, plan: Plan) -> dict | None:
+    """The manifest of a dataset of this plan already at root (None for a new folder); refuses anything else."""
+    if root.exists() and not root.is_dir():
+        raise UserError(f"--out {root} is a file, not a folder; choose another --out")
+    if (root / MANIFEST).is_file():
+        old = read_manifest(root)
+        if old.get("plan_hash") != plan.hash():
+            raise UserError(f"{root} holds a dataset of another plan ({old.get('plan', {}).get('name', '?')}); "
+                            f"give the plan it was made with, or choose another --out")
+        return old
+    if root.is_dir() and any(p.name not in _OWN_ENTRIES and not p.name.startswith(".") for p in root.iterdir()):
+        raise UserError(f"{root} already holds other files and is not a dataset; choose a new or empty --out")
+    return None
+
+
+def still_complete(root: Path, entry: dict) -> bool:
+    folder = root / entry["path"]
+    return bool(entry.get("complete")) and (folder / "cameras.json").is_file() and \
+        not (folder / INCOMPLETE_MARKER).exists()
+
+
+def default_workers() -> int:
+    """One worker per core this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def make_executor(root: Path, plan: Plan, workers: int | None, ray_address: str | None):
+    if ray_address:
+        from render.dataset.ray_pool import RayPool
+
+        return RayPool(root, ray_address, plan.resources)
+    from render.dataset.local_pool import LocalPool
+
+    return LocalPool(root, workers or default_workers())
+
+
+def _run(executor, root: Path, todo: list[Task], manifest: dict, progress: Progress, retries: int, log) -> None:
+    entries = {e["name"]: e for e in manifest["sequences"]}
+    pending, attempts, running = deque(todo), Counter(), {}
+    last_report = time.perf_counter()
+    while pending or running:
+        while pending and (executor.slots is None or len(running) < executor.slots):
+            task = pending.popleft()
+            attempts[task.name] += 1
+            handle = executor.submit(task, root / LOGS_DIR / f"{task.name}.log",
+                                     root / LOGS_DIR / f".{task.name}.result.json")
+            running[handle] = task
+        finished = executor.wait(list(running), timeout=HEARTBEAT_S)
+        for handle, outcome in finished:
+            task = running.pop(handle)
+            if outcome.get("ok"):
+                entries[task.name].update(complete=True, **outcome["result"])
+                write_manifest(root, manifest)
+                progress.finished(task.name, task.frames, outcome.get("seconds", 0.0))
+            elif attempts[task.name] <= retries:
+                log(f"[dataset] {task.name} (seed {task.seed}) failed: {outcome.get('error')}; "
+                    f"retry {attempts[task.name]}/{retries}")
+                pending.append(task)
+            else:
+                manifest["failed"].append({"name": task.name, "seed": task.seed, "error": outcome.get("error"),
+                                           "log": f"{LOGS_DIR}/{task.name}.log"})
+                write_manifest(root, manifest)
+                progress.gave_up(task.name, task.seed, outcome.get("error"))
+        now = time.perf_counter()
+        if not finished and now - last_report >= HEARTBEAT_S:
+            log(f"{progress.line()}  ({len(running)} running)")
+        if finished or now - last_report >= HEARTBEAT_S:
+            last_report = now
+
+
+def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2, log=print) -> dict:
+    """Render every sequence of the plan at plan_path into out_dir; returns the manifest (dataset.json).
+
+    workers: local processes (default: one per core); ray_address: 'local', 'auto' or a cluster address
+    instead of the local pool; retries: how often a failed task is tried again. Raises TasksFailed (a
+    UserError, exit code 1) naming the sequences and seeds that still failed; the rest stays recorded.
+    """
+    check_options(workers, ray_address, retries)
+    plan_path = Path(plan_path)
+    plan = load_plan(plan_path)
+    tasks = plan_tasks(plan)
+    check_tasks(tasks, f"plan {plan_path}")
+    root = Path(out_dir).resolve()
+    old = existing_manifest(root, plan)
+    root.mkdir(parents=True, exist_ok=True)
+    with folder_lock(root, "scenegen dataset"):
+        atomic_write_bytes(root / PLAN_COPY, plan_path.read_bytes())
+        manifest = new_manifest(plan, tasks)
+        previous = {e["name"]: e for e in (old or {}).get("sequences", [])}
+        for i, entry in enumerate(manifest["sequences"]):
+            if entry["name"] in previous and still_complete(root, previous[entry["name"]]):
+                manifest["sequences"][i] = previous[entry["name"]]
+        write_manifest(root, manifest)
+        done = {e["name"] for e in manifest["sequences"] if e["complete"]}
+        todo = [t for t in tasks if t.name not in done]
+        progress = Progress(len(tasks), sum(t.frames for t in tasks), log, len(done),
+                            sum(t.frames for t in tasks if t.name in done))
+        if not todo:
+            log(f"[dataset] {root}: all {len(tasks)} sequences are complete; nothing to do")
+            return manifest
+        executor = make_executor(root, plan, workers, ray_address)
+        log(f"[dataset] {root}: {len(todo)} of {len(tasks)} sequences to render on {executor.where}"
+            + (f" ({len(done)} already complete)" if done else ""))
+        try:
+            _run(executor, root, todo, manifest, progress, retries, log)
+        finally:
+            executor.close()
+    failed = manifest["failed"]
+    if failed:
+        names = "; ".join(f"{f['name']} (seed {f['seed']}): {f['error']}" for f in failed[:3])
+        more = f" and {len(failed) - 3} more" if len(failed) > 3 else ""
+        raise TasksFailed(f"{len(failed)} of {len(tasks)} sequences failed after {retries} retries: {names}{more}; "
+                          f"their logs are in {root / LOGS_DIR}, and running the same command again retries them",
+                          manifest)
+    log(f"[dataset] wrote {root} ({len(tasks)} sequences, {progress.done_frames} frames, "
+        f"{progress.rate():.2f} frames/s)")
+    return manifest
