@@ -17,7 +17,7 @@ import numpy as np
 from render.config import SCENE_KINDS, RenderConfig
 from render.depth_agreement import (AGREE, EDGE, ELSEWHERE, NOT_COMPARED, SKY, classify_pixels, frame_agreement,
                                     summarise)
-from scenegen.atomic import atomic_write_json
+from scenegen.atomic import atomic_path, atomic_write_json
 from scenegen.config import add_dataclass_arguments, resolve_config, to_json
 from scenegen.errors import UserError
 
@@ -47,7 +47,7 @@ _HELP_TEXTS = {
 def add_arguments(parser) -> None:
     from scenegen.trajectories import TRAJECTORY_KINDS
 
-    add_dataclass_arguments(parser, CompareConfig, _HELP_TEXTS, skip=("engine", "export_mesh"), choices={
+    add_dataclass_arguments(parser, CompareConfig, _HELP_TEXTS, skip=("engine", "export_mesh", "overwrite"), choices={
         "scene": list(SCENE_KINDS), "trajectory": list(TRAJECTORY_KINDS), "device": ["auto", "cpu", "gpu"]})
 
 
@@ -125,10 +125,9 @@ def write_figure(path: Path, images_a: list, images_b: list, classes: list, name
     fig.legend(handles=[Patch(color=CLASS_COLOURS[k], label=v) for k, v in labels.items()],
                loc="lower center", ncol=5, fontsize=8)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=100)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def compare_engines(cfg: CompareConfig) -> Path:

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 from pathlib import Path
 
 import numpy as np
 
-from scenegen.atomic import temporary_sibling
+from scenegen.atomic import atomic_path
 from scenegen.errors import UserError
 
 DEPTH_CHANNEL = "Z"
@@ -20,15 +22,8 @@ def write_depth_exr(path: str | Path, depth: np.ndarray) -> None:
     if depth.ndim != 2:
         raise ValueError(f"depth must be (H, W), got {depth.shape}")
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    path = Path(path)
-    tmp = temporary_sibling(path)
-    try:
-        with OpenEXR.File(header, {DEPTH_CHANNEL: depth}) as f:
-            f.write(str(tmp))
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, OpenEXR.File(header, {DEPTH_CHANNEL: depth}) as f:
+        f.write(str(tmp))
 
 
 def read_depth_exr(path: str | Path) -> np.ndarray:
@@ -38,9 +33,12 @@ def read_depth_exr(path: str | Path) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise UserError(f"depth file {path} does not exist")
+    said = io.StringIO()  # the bindings print a warning (not raise) when a truncated file's pixels fail to load
     try:
-        with OpenEXR.File(str(path)) as f:
+        with contextlib.redirect_stdout(said), OpenEXR.File(str(path)) as f:
             channels = f.parts[0].channels
+            if not channels:
+                raise ValueError(said.getvalue().strip() or "no channels")
             if DEPTH_CHANNEL in channels:
                 arr = channels[DEPTH_CHANNEL].pixels
             else:  # a file from another tool: take its first single channel

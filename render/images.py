@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from scenegen.atomic import temporary_sibling
+from scenegen.atomic import atomic_path
+from scenegen.errors import UserError
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff")
 
@@ -22,26 +23,30 @@ def write_png(path: str | Path, image: np.ndarray) -> None:
     image = np.asarray(image)
     if image.dtype != np.uint8:
         raise ValueError(f"PNG frames are uint8, got {image.dtype}")
-    path = Path(path)
-    tmp = temporary_sibling(path)
-    try:
+    with atomic_path(path) as tmp:
         Image.fromarray(image).save(tmp, format="PNG")
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+
+
+def _read(path: str | Path, mode: str) -> np.ndarray:
+    """An image file decoded whole into mode ("RGB", "L"); missing, truncated or foreign is a UserError."""
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"image {path} does not exist; re-render or re-import that frame")
+    try:
+        with Image.open(path) as im:
+            return np.asarray(im.convert(mode))
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as exc:  # PIL's ways of saying "broken"
+        raise UserError(f"image {path} cannot be read ({exc}); re-render or re-import that frame") from exc
 
 
 def read_rgb(path: str | Path) -> np.ndarray:
     """Any image file as (H, W, 3) uint8."""
-    with Image.open(path) as im:
-        return np.asarray(im.convert("RGB"))
+    return _read(path, "RGB")
 
 
 def read_mask(path: str | Path) -> np.ndarray:
     """A mask PNG as (H, W) bool (True = valid surface)."""
-    with Image.open(path) as im:
-        return np.asarray(im.convert("L")) > 127
+    return _read(path, "L") > 127
 
 
 def linear_to_srgb(x: np.ndarray) -> np.ndarray:
