@@ -17,6 +17,7 @@ Every name a section mentions must be defined; a mistake is a UserError naming t
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -134,6 +135,12 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
         if not exp.data and not exp.real:
             raise UserError(f"plan: experiment {name!r} trains on nothing; give data = [...] or real = [...]")
         experiments[name] = exp
+    if not experiments:
+        raise UserError(f"plan {path} defines no experiments; add at least one [experiments.NAME] table with "
+                        f"data = [...] or real = [...] (see experiments/domain_gap.toml)")
+    for name in list(sequences) + list(experiments):
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):  # names become folder names under runs/ and data_dir
+            raise UserError(f"plan: the name {name!r} is not a plain folder name; use letters, digits, '_', '-', '.'")
     for exp in experiments.values():
         if exp.init:
             _require_names(f"experiment {exp.name!r} (init)", [exp.init], experiments, "experiment")

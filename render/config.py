@@ -8,6 +8,7 @@ import re
 from dataclasses import dataclass, field
 
 from render.engine import RenderSettings
+from render.resources import check_render_size
 from scenegen.camera import Intrinsics
 from scenegen.errors import UserError
 from scenegen.trajectories import TRAJECTORY_KINDS
@@ -34,6 +35,7 @@ class RenderConfig:
     max_depth: float = 100.0
     out: str | None = None
     export_mesh: bool = False
+    overwrite: bool = False             # replace a sequence of other settings in --out instead of refusing
     hfov_deg: float = 70.0
     focal_mm: float | None = None       # with sensor_mm, overrides hfov_deg
     sensor_mm: float | None = None      # sensor width in mm
@@ -71,9 +73,17 @@ class RenderConfig:
             raise UserError(f"--max-depth must be a positive distance in metres, got {self.max_depth}")
         if (self.focal_mm is None) != (self.sensor_mm is None):
             raise UserError("--focal-mm and --sensor-mm go together; give both or neither")
+        if self.focal_mm is not None and not (0 < self.focal_mm < 1e4 and 0 < self.sensor_mm < 1e4):
+            raise UserError(f"--focal-mm {self.focal_mm} and --sensor-mm {self.sensor_mm} must both be positive "
+                            f"lengths in millimetres (e.g. --focal-mm 4.5 --sensor-mm 6.17)")
+        for flag, ok, rule in (("--seed", self.seed >= 0, "0 or more"), ("--exposure", 0 < self.exposure < 1e6,
+                               "a positive multiplier"), ("--texture-size", self.texture_size >= 1, "at least 1"),
+                               ("--max-bounces", self.max_bounces >= 0, "0 or more")):
+            if not ok:
+                raise UserError(f"{flag} must be {rule}, got {getattr(self, flag[2:].replace('-', '_'))}")
         if not 1.0 < self.hfov_deg < 170.0:
             raise UserError(f"--hfov-deg must be between 1 and 170 degrees, got {self.hfov_deg}")
-        self.size()
+        check_render_size(*self.size())
 
     def intrinsics(self) -> Intrinsics:
         w, h = self.size()
@@ -95,4 +105,5 @@ class RenderConfig:
         d = to_json(self)
         d.pop("out", None)
         d.pop("export_mesh", None)
+        d.pop("overwrite", None)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

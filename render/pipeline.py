@@ -21,8 +21,10 @@ from render.config import RenderConfig
 from render.depth import clip_depth
 from render.engine import create_engine
 from render.mesh_export import export_glb
+from render.output_folder import check_output_folder, check_same_world, clear_sequence_folder, ensure_writable
 from render.sequence import INCOMPLETE_MARKER, SequenceWriter
 from scenegen import __version__ as project_version
+from scenegen.atomic import folder_lock
 from scenegen.config import to_json
 from scenegen.errors import UserError
 from scenegen.spec import SceneSpec
@@ -44,33 +46,6 @@ class PreparedJob:
     edit: object = None         # the SceneSpec edit of a dataset variant (see prepare), or None
 
 
-def _check_output_folder(out: Path, fingerprint: str) -> bool:
-    """True to resume an interrupted run; raises when the folder holds something else."""
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out} is a file, not a folder; choose another --out")
-    if not out.exists() or not any(out.iterdir()):
-        return False
-    meta_path = out / "meta.json"
-    try:
-        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-    except (json.JSONDecodeError, OSError):
-        meta = {}
-    if meta.get("config_fingerprint") == fingerprint:
-        return True
-    raise UserError(f"output folder {out} already holds other data (a different sequence or other files); "
-                    f"choose another --out or remove that folder")
-
-
-def _ensure_writable(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise UserError(f"cannot write to the output folder {out} ({exc.strerror}); choose another --out") from exc
-
-
 def _fingerprint(cfg: RenderConfig, edit) -> str:
     if edit is None:
         return cfg.fingerprint()
@@ -83,12 +58,15 @@ def prepare(cfg: RenderConfig, edit=None) -> PreparedJob:
     flight is planned, so that a dataset variant flies the trajectory of the unchanged world."""
     cfg.validate()
     out = Path(cfg.out or cfg.default_out())
-    resume = _check_output_folder(out, _fingerprint(cfg, edit))
+    resume = check_output_folder(out, _fingerprint(cfg, edit), cfg.overwrite)
     spec = planned_on = build_world(cfg.scene, cfg.seed, cfg.world)
     if edit is not None:
         spec = edit.apply(planned_on)
+    spec_hash = spec.content_hash()
+    if resume:
+        check_same_world(out, spec_hash)
     trajectory = make_trajectory(cfg.trajectory, planned_on, cfg.intrinsics(), cfg.frames, cfg.seed, cfg.flight)
-    return PreparedJob(cfg, spec, spec.content_hash(), trajectory, out, resume, edit)
+    return PreparedJob(cfg, spec, spec_hash, trajectory, out, resume, edit)
 
 
 def finish_frame(raw_rgb: np.ndarray, raw_depth: np.ndarray, job: PreparedJob, i: int):
@@ -141,7 +119,18 @@ def render_sequence(cfg: RenderConfig, quiet: bool = False, edit=None) -> Path:
         if cfg.export_mesh and not (out / "scene.glb").is_file():
             export_glb(job.spec, out / "scene.glb")
         return out
-    _ensure_writable(out)
+    ensure_writable(out)
+    with folder_lock(out, "scenegen render"):
+        if cfg.overwrite:
+            clear_sequence_folder(out)
+        _render_frames(job, quiet)
+    if not quiet:
+        print(f"[render] wrote {out} ({len(traj)} frames, scene hash {job.spec_hash[:12]})", file=sys.stderr)
+    return out
+
+
+def _render_frames(job: PreparedJob, quiet: bool) -> None:
+    cfg, out, traj = job.cfg, job.out, job.trajectory
     engine = create_engine(cfg.engine, job.spec, traj.intrinsics, cfg.settings(),
                            **({"variant": cfg.variant} if cfg.engine == "mitsuba" else {}))
     try:
@@ -165,7 +154,4 @@ def render_sequence(cfg: RenderConfig, quiet: bool = False, edit=None) -> Path:
         writer.finish()
     finally:
         engine.close()
-    if not quiet:
-        print(f"[render] wrote {out} ({len(traj)} frames, scene hash {job.spec_hash[:12]})", file=sys.stderr)
-    return out
 

@@ -23,9 +23,10 @@ import json
 
 import numpy as np
 
+from render.camera_file import cameras_problems
 from render.exr import read_depth_exr, write_depth_exr
 from render.images import read_mask, read_rgb, write_png
-from scenegen.atomic import atomic_write_json
+from scenegen.atomic import atomic_write_json, remove_temporaries
 from scenegen.camera import Intrinsics, opencv_to_opengl_pose
 from scenegen.errors import UserError
 
@@ -133,10 +134,12 @@ class SequenceWriter:
         self.meta = meta
         self.depth_kind = depth_kind
         self.frames: dict[int, FrameRecord] = {}
+        # meta.json first: a folder killed at any later moment is recognised as this run's and resumed.
+        atomic_write_json(self.folder / "meta.json", meta)
+        (self.folder / INCOMPLETE_MARKER).touch()
+        remove_temporaries(self.folder)  # what a killed run was writing (one writer at a time: see the callers)
         for sub in ("rgb", "depth", "mask"):
             (self.folder / sub).mkdir(parents=True, exist_ok=True)
-        (self.folder / INCOMPLETE_MARKER).touch()
-        atomic_write_json(self.folder / "meta.json", meta)
 
     def record_for(self, index: int, pose, timestamp, segment: int = 0, with_depth: bool = True) -> FrameRecord:
         name = frame_name(index)
@@ -229,6 +232,15 @@ class Sequence:
         return np.stack([f.camera_to_world for f in self.frames])
 
 
+def read_json(path: Path):
+    """A JSON file of a sequence folder; unreadable or malformed is a UserError naming it."""
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path} is not valid JSON ({exc.__class__.__name__}); regenerate or re-import the "
+                        f"sequence") from exc
+
+
 def read_sequence(folder: str | Path) -> Sequence:
     """Read a sequence folder; missing or broken files give a UserError that names them."""
     folder = Path(folder)
@@ -239,12 +251,11 @@ def read_sequence(folder: str | Path) -> Sequence:
         hint = " (its render did not finish: run the same command again to resume)" \
             if (folder / INCOMPLETE_MARKER).exists() else ""
         raise UserError(f"{folder} is not a sequence folder: cameras.json is missing{hint}")
-    try:
-        cams = json.loads(cams_path.read_text())
-        intr = Intrinsics.from_matrix(cams["K"], cams["width"], cams["height"])
-        frames = [FrameRecord.from_json(f) for f in cams["frames"]]
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise UserError(f"{cams_path} is malformed ({exc}); regenerate the sequence") from exc
-    meta_path = folder / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    cams = read_json(cams_path)
+    meta = read_json(folder / "meta.json") if (folder / "meta.json").is_file() else {}
+    problems = cameras_problems(cams)
+    if problems:
+        raise UserError(f"{cams_path} is malformed: {problems[0]}; regenerate or re-import the sequence")
+    intr = Intrinsics.from_matrix(cams["K"], cams["width"], cams["height"])
+    frames = [FrameRecord.from_json(f) for f in cams["frames"]]
     return Sequence(folder, intr, frames, (cams.get("depth") or {}).get("max_depth"), meta)

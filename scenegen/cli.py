@@ -8,6 +8,7 @@ exits 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import sys
 
@@ -28,7 +29,21 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "gt-real": ("eval.cli_gt_real", "structure from motion -> sparse depth ground truth for a real sequence"),
     "baseline-sgbm": ("eval.cli_sgbm", "classical stereo (OpenCV SGBM) baseline on consecutive frames"),
     "report": ("eval.cli_report", "run a domain-gap plan and write the report"),
+    "realism": ("eval.realism.cli", "measure synthetic frames against real photos: FWD, classifier test, statistics"),
+    "check": ("render.check", "validate a sequence folder or a dataset, file by file"),
 }
+
+
+# A full disk or a folder that may not be written is the machine's state, not a bug: one sentence, exit 2.
+_STORAGE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES, errno.EPERM}
+
+
+def _storage_sentence(exc: OSError) -> str:
+    where = f" {exc.filename}" if exc.filename else ""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+        return (f"the disk is full ({exc.strerror}) writing{where}; free some space and run the same command "
+                f"again (every file finished so far is kept)")
+    return f"cannot write or read{where} ({exc.strerror}); choose another --out or fix the permissions"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -70,6 +85,11 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"scenegen {name}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:
+        if exc.errno not in _STORAGE_ERRORS:
+            raise
+        print(f"scenegen {name}: error: {_storage_sentence(exc)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"scenegen {name}: interrupted; what was written so far is kept (run again to resume)",
               file=sys.stderr)

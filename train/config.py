@@ -133,7 +133,33 @@ def apply_preset(cfg: TrainConfig, explicit: set[str]) -> TrainConfig:
 
 def validate(cfg: TrainConfig) -> TrainConfig:
     """Check values a person could get wrong; returns cfg unchanged."""
+    import math
+
     parse_resolution(cfg.resolution)
+    # Numbers the optimiser, the losses and the augmentation take as they are: NaN, infinity or a value out of
+    # range would fail late (a traceback from Adam, a NaN loss, a crash in a worker) instead of here.
+    for flag, value, ok, rule in (
+            ("--lr", cfg.lr, cfg.lr > 0, "a positive learning rate such as 2e-4"),
+            ("--beta1", cfg.beta1, 0 <= cfg.beta1 < 1, "at least 0 and below 1"),
+            ("--beta2", cfg.beta2, 0 <= cfg.beta2 < 1, "at least 0 and below 1"),
+            ("--ssim-alpha", cfg.ssim_alpha, 0 <= cfg.ssim_alpha <= 1, "between 0 and 1"),
+            ("--smoothness", cfg.smoothness, cfg.smoothness >= 0, "0 or more"),
+            ("--target-flow", cfg.target_flow, cfg.target_flow > 0, "a positive fraction of the width"),
+            ("--crop-min-scale", cfg.crop_min_scale, 0 < cfg.crop_min_scale <= 1, "above 0 and at most 1"),
+            ("--flip-p", cfg.flip_p, 0 <= cfg.flip_p <= 1, "a probability between 0 and 1"),
+            ("--brightness", cfg.brightness, 0 <= cfg.brightness < 1, "at least 0 and below 1"),
+            ("--contrast", cfg.contrast, 0 <= cfg.contrast < 1, "at least 0 and below 1"),
+            ("--saturation", cfg.saturation, 0 <= cfg.saturation < 1, "at least 0 and below 1"),
+            ("--hue", cfg.hue, 0 <= cfg.hue <= 0.5, "between 0 and 0.5"),
+            ("--val-fraction", cfg.val_fraction, 0 <= cfg.val_fraction < 1, "at least 0 and below 1"),
+            ("--min-depth", cfg.min_depth, cfg.min_depth >= 0, "0 or more metres"),
+            ("--max-depth", cfg.max_depth, cfg.max_depth >= 0, "0 or more metres"),
+            ("--num-scales", cfg.num_scales, 1 <= cfg.num_scales <= 4, "1, 2, 3 or 4"),
+            ("--log-every", cfg.log_every, cfg.log_every >= 1, "at least 1"),
+            ("--val-every", cfg.val_every, cfg.val_every >= 0, "0 or more"),
+            ("--val-max-frames", cfg.val_max_frames, cfg.val_max_frames >= 1, "at least 1")):
+        if not (math.isfinite(value) and ok):
+            raise UserError(f"{flag} {value} is out of range: it must be {rule}")
     if not cfg.data and not cfg.real:
         raise UserError("no training data: give --data with synthetic sequence folders and/or --real")
     if cfg.mix is not None and not 0.0 <= cfg.mix <= 1.0:

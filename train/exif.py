@@ -8,6 +8,8 @@ from pathlib import Path
 
 from PIL import ExifTags, Image
 
+from scenegen.errors import UserError
+
 EXIF_IFD, GPS_IFD = 0x8769, 0x8825
 MM_PER_UNIT = {2: 25.4, 3: 10.0, 4: 1.0, 5: 0.001}  # FocalPlaneResolutionUnit: inch, cm, mm, micrometre
 FULL_FRAME_WIDTH_MM = 36.0
@@ -60,9 +62,12 @@ def _capture_time(exif_ifd: dict, base: dict) -> float | None:
 
 def read_exif(path: str | Path) -> PhotoExif:
     """Whatever of PhotoExif the file's EXIF holds (missing tags stay None)."""
-    with Image.open(path) as im:
-        raw = im.getexif()
-        width = im.width
+    try:
+        with Image.open(path) as im:
+            raw = im.getexif()
+            width = im.width
+    except (OSError, SyntaxError, ValueError) as exc:  # PIL reads to the end for PNG's eXIf chunk: truncation shows here
+        raise UserError(f"image {path} cannot be read ({exc}); remove or replace it") from exc
     base = {ExifTags.TAGS.get(k, k): v for k, v in raw.items()}
     ifd = {ExifTags.TAGS.get(k, k): v for k, v in raw.get_ifd(EXIF_IFD).items()}
     gps_raw = {ExifTags.GPSTAGS.get(k, k): v for k, v in raw.get_ifd(GPS_IFD).items()}

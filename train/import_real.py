@@ -4,14 +4,16 @@ time and GPS as segments."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-from render.images import list_images
-from render.sequence import SequenceWriter
+from render.images import list_images, read_rgb
+from render.output_folder import is_empty
+from render.sequence import INCOMPLETE_MARKER, SequenceWriter
 from scenegen.camera import Intrinsics
 from scenegen.config import add_dataclass_arguments, resolve_config, to_json
 from scenegen.errors import UserError
@@ -59,6 +61,9 @@ def _given_intrinsics(cfg: ImportConfig, width: int, height: int, names: list[st
     """Intrinsics from the flags or from --colmap, and which; (None, "") when neither is given."""
     if bool(cfg.focal_mm) != bool(cfg.sensor_mm):
         raise UserError("give --focal-mm and --sensor-mm together")
+    if cfg.focal_mm and not (cfg.focal_mm > 0 and cfg.sensor_mm > 0 and math.isfinite(cfg.focal_mm + cfg.sensor_mm)):
+        raise UserError(f"--focal-mm {cfg.focal_mm} and --sensor-mm {cfg.sensor_mm} must both be positive lengths in "
+                        f"millimetres (e.g. --focal-mm 4.5 --sensor-mm 6.17)")
     if cfg.focal_mm and cfg.colmap:
         raise UserError("give either --focal-mm/--sensor-mm or --colmap, not both")
     if cfg.focal_mm:
@@ -74,7 +79,17 @@ def _resize(rgb: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     return np.asarray(Image.fromarray(rgb).resize(size, Image.Resampling.LANCZOS))
 
 
+def photo_folder(folder: Path, log=print) -> Path:
+    """The folder that holds the photos: folder itself, or the images/ of a photogrammetry project
+    (OpenDroneMap, COLMAP, Meshroom keep them there) when folder has none of its own."""
+    if not list_images(folder) and (folder / "images").is_dir() and list_images(folder / "images"):
+        log(f"{folder} is a photogrammetry project: taking the photos from {folder / 'images'}")
+        return folder / "images"
+    return folder
+
+
 def import_photos(folder: Path, cfg: ImportConfig, log=print) -> Path:
+    folder = photo_folder(folder, log)
     paths = list_images(folder)
     if not paths:
         raise UserError(f"folder {folder} holds no images (.jpg, .png, .tif); point SRC at the folder of photos")
@@ -111,8 +126,7 @@ def import_photos(folder: Path, cfg: ImportConfig, log=print) -> Path:
         rec.extra["source"] = p.name
         if exif.gps is not None:
             rec.extra["gps"] = {"latitude": exif.gps[0], "longitude": exif.gps[1], "altitude": exif.gps[2]}
-        with Image.open(p) as im:
-            writer.write_frame(rec, _resize(np.asarray(im.convert("RGB")), size))
+        writer.write_frame(rec, _resize(read_rgb(p), size))
     writer.finish()
     log(f"imported {len(paths)} photos into {cfg.out} ({size[0]}x{size[1]}, fx {intr.scaled(*size).fx:.1f} px from "
         f"{source}); {segments[-1] + 1} segments (cuts: {', '.join(f'{k} {len(v)}' for k, v in reasons.items())})")
@@ -172,6 +186,14 @@ def import_real(src: str | Path, cfg: ImportConfig, log=print) -> Path:
         raise UserError("--out is required: the sequence folder to write")
     if not src.exists():
         raise UserError(f"{src} does not exist; give a folder of photos or a video file")
+    if not (math.isfinite(cfg.fps) and cfg.fps >= 0):
+        raise UserError(f"--fps {cfg.fps} must be 0 (every frame) or a positive number of frames per second")
+    out = Path(cfg.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out} is a file, not a folder; choose another --out")
+    if not is_empty(out) and not (out / INCOMPLETE_MARKER).exists():
+        raise UserError(f"--out {out} already holds other data; choose another --out (an import never writes into a "
+                        f"finished sequence or a folder of other files)")
     return import_photos(src, cfg, log) if src.is_dir() else import_video(src, cfg, log)
 
 

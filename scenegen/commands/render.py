@@ -15,6 +15,7 @@ _HELP_TEXTS = {
     "max_depth": "metres; farther surfaces and sky are clipped to it and masked out",
     "out": "sequence folder (default: out/<scene>-<trajectory>-<seed>)",
     "export_mesh": "also write the world as scene.glb in the sequence folder",
+    "overwrite": "start over in an --out that holds a sequence of other settings (its files are removed)",
     "hfov_deg": "horizontal field of view", "focal_mm": "focal length (with --sensor-mm)",
     "sensor_mm": "sensor width in mm", "denoise": "OpenImageDenoise", "max_bounces": "light bounces",
     "texture_size": "pixels per side of each procedural texture", "device": "auto, cpu or gpu",
