@@ -38,7 +38,14 @@ if ! command -v nvidia-smi >/dev/null 2>&1 && ! .venv/bin/python -c 'import torc
     echo "[setup] no NVIDIA GPU: installing the CPU build of torch"
     .venv/bin/pip install -q torch==2.13.0
 fi
+# Keep the torch that is installed (the CPU build above, or one the user chose): torchvision, which
+# pytorchfwd requires, would otherwise pull a newer torch (a CUDA build) along with it.
+CONSTRAINTS=()
+if TORCH=$(.venv/bin/python -c 'import torch; print(torch.__version__.split("+")[0])' 2>/dev/null); then
+    echo "torch==$TORCH" > .venv/torch-constraint.txt
+    CONSTRAINTS=(-c .venv/torch-constraint.txt)
+fi
 echo "[setup] installing scenegen and its engines into .venv (first time: a few minutes)"
-.venv/bin/pip install -q -e '.[all]'
+.venv/bin/pip install -q -e '.[all]' "${CONSTRAINTS[@]}"
 echo "$WANT" > "$STAMP"
 echo "[setup] done: .venv/bin/scenegen is ready"

@@ -1,0 +1,182 @@
+"""Realism measures on inputs with a known answer: identical sets give the floor, a colour shift a larger
+distance, a classifier stays near 0.5 on identical sets and near 1 on trivially different ones; the scale
+matching, folds and the command's output."""
+
+import json
+
+import numpy as np
+import pytest
+
+from eval.realism.classifier import ClassifierSettings, two_sample_accuracy
+from eval.realism.crops import (CropSettings, block_folds, common_pixels_per_radian, jpeg_roundtrip,
+                                resample_to_scale)
+from eval.realism.fwd import fwd
+from eval.realism.inputs import ImageRef
+from eval.realism.measure import RealismSettings, measure_realism
+from eval.realism.statistics import compare, summarise
+from render.sequence import SequenceWriter
+from scenegen.camera import Intrinsics
+from scenegen.cli import main
+from scenegen.errors import UserError
+
+pytestmark = pytest.mark.torch
+pytest.importorskip("torch")
+pytest.importorskip("pytorchfwd")
+
+W, H = 160, 120
+
+
+def pink_noise_image(rng: np.random.Generator, w: int = W, h: int = H) -> np.ndarray:
+    """(h, w, 3) uint8 with a natural-image-like 1/f amplitude spectrum and a random tint."""
+    fy, fx = np.meshgrid(np.fft.fftfreq(h), np.fft.fftfreq(w), indexing="ij")
+    amplitude = 1.0 / np.maximum(np.hypot(fx, fy), 1.0 / max(w, h))
+    out = []
+    for _ in range(3):
+        phase = np.exp(2j * np.pi * rng.uniform(size=(h, w)))
+        field = np.real(np.fft.ifft2(amplitude * phase))
+        out.append((field - field.mean()) / field.std())
+    base = np.stack(out, -1)
+    tint = rng.uniform([90, 100, 70], [130, 140, 110])
+    return np.clip(tint + 28.0 * base, 0, 255).astype(np.uint8)
+
+
+def write_sequence(folder, images, hfov_deg=60.0):
+    h, w = images[0].shape[:2]
+    writer = SequenceWriter(folder, Intrinsics.from_fov(hfov_deg, w, h), None, {"kind": "test"})
+    for i, img in enumerate(images):
+        writer.write_frame(writer.record_for(i, np.eye(4), float(i), with_depth=False), img)
+    writer.finish()
+    return folder
+
+
+@pytest.fixture(scope="module")
+def sets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("realism")
+    rng = np.random.default_rng(5)
+    images = [pink_noise_image(rng) for _ in range(16)]
+    shifted = [np.clip(img.astype(int) + [40, -25, 30], 0, 255).astype(np.uint8) for img in images]
+    import cv2
+
+    doubled = [cv2.resize(img, (2 * W, 2 * H), interpolation=cv2.INTER_CUBIC) for img in images]
+    return {"real": [write_sequence(root / "real-a", images[:8]), write_sequence(root / "real-b", images[8:])],
+            "shifted": [write_sequence(root / "shifted", shifted)],
+            "doubled": [write_sequence(root / "doubled", doubled)]}
+
+
+FAST = RealismSettings(crop=CropSettings(size=32, per_image=12, block_frames=2),
+                       classifier=ClassifierSettings(steps=120), seeds=2)
+
+
+def test_identical_sets_give_the_floor_and_a_colour_shift_does_not(sets):
+    same, _ = measure_realism(sets["real"], sets["real"], FAST, log=lambda m: None)
+    shifted, _ = measure_realism(sets["shifted"], sets["real"], FAST, log=lambda m: None)
+    print(same["fwd"], same["fwd_floor"], shifted["fwd"], shifted["fwd_floor"])
+    assert same["fwd"] < 1.5 * same["fwd_floor"]
+    assert shifted["fwd"] > 5 * shifted["fwd_floor"]
+    assert shifted["fwd_floor"] == pytest.approx(same["fwd_floor"], rel=0.2)   # the floor is the real set's own
+    assert abs(same["classifier_accuracy"] - 0.5) < 0.12
+    assert shifted["classifier_accuracy"] > 0.9
+    assert abs(shifted["classifier_floor"] - 0.5) < 0.12
+    table = shifted["statistics_table"]
+    assert table["colour_lab"]["distance"] > 5 * table["colour_lab"]["floor"]
+    assert same["statistics_table"]["colour_lab"]["distance"] < 2 * same["statistics_table"]["colour_lab"]["floor"] + 0.02
+    for key in ("fwd_std", "classifier_accuracy_std", "fwd_floor_per_seed", "classifier_floor_per_seed"):
+        assert key in same
+
+
+def test_the_same_view_at_twice_the_resolution_is_matched_by_scale(sets):
+    """Frames of twice the size and focal length show the same angles: resampled to one pixels-per-radian they
+    are as close to the originals as the floor (without the scale matching a 64 px crop would see half the view)."""
+    doc, prepared = measure_realism(sets["doubled"], sets["real"], FAST, log=lambda m: None)
+    assert prepared.synthetic[0].shape == prepared.real[0].shape
+    assert doc["settings"]["pixels_per_radian_used"] == pytest.approx(Intrinsics.from_fov(60.0, W, H).fx)
+    assert doc["fwd"] < 1.5 * doc["fwd_floor"]
+
+
+def test_classifier_near_chance_on_identical_and_near_one_on_trivially_different_crops():
+    rng = np.random.default_rng(0)
+
+    def crops(n, noise):
+        base = rng.normal(120, 20, (n, 32, 32, 3))
+        return np.clip(base + rng.normal(0, noise, base.shape), 0, 255).astype(np.uint8)
+
+    fast = ClassifierSettings(steps=150)
+    same = two_sample_accuracy(crops(300, 5), crops(300, 5), crops(200, 5), crops(200, 5), 0, fast)
+    different = two_sample_accuracy(crops(300, 5), crops(300, 40), crops(200, 5), crops(200, 40), 0, fast)
+    assert abs(same["accuracy"] - 0.5) < 0.1
+    assert different["accuracy"] > 0.95
+
+
+def test_fwd_is_zero_for_one_set_against_itself_and_grows_with_a_shift():
+    rng = np.random.default_rng(1)
+    a = np.stack([pink_noise_image(rng, 32, 32) for _ in range(120)])
+    assert fwd(a, a) == pytest.approx(0.0, abs=1e-6)
+    small = np.clip(a.astype(int) + 10, 0, 255).astype(np.uint8)
+    large = np.clip(a.astype(int) + 40, 0, 255).astype(np.uint8)
+    assert 0 < fwd(a, small) < fwd(a, large)
+
+
+def test_statistics_see_a_blur_in_gradients_spectrum_and_contrast():
+    import cv2
+
+    rng = np.random.default_rng(2)
+    a = np.stack([pink_noise_image(rng, 64, 64) for _ in range(40)])
+    b = np.stack([pink_noise_image(rng, 64, 64) for _ in range(40)])
+    blurred = np.stack([cv2.GaussianBlur(x, (0, 0), 1.5) for x in a])
+    sa, sb, sblur = summarise(a), summarise(b), summarise(blurred)
+    result = compare(sblur, sa, sb)
+    for name in ("gradient", "spectrum_slope", "local_contrast"):
+        assert result[name]["distance"] > 3 * result[name]["floor"], name
+    assert sblur["spectrum_slope"]["mean"] < sa["spectrum_slope"]["mean"] - 0.5      # steeper fall-off
+    assert sblur["local_contrast"]["mean"] < sa["local_contrast"]["mean"]
+
+
+def test_resampling_to_a_common_angular_resolution():
+    refs = [ImageRef(None, "a", 0, 700.0, 700.0), ImageRef(None, "b", 0, 280.0, 280.0)]
+    assert common_pixels_per_radian(refs, None) == 280.0
+    with pytest.raises(UserError, match="pixels-per-radian"):
+        common_pixels_per_radian(refs, 400.0)
+    img = np.zeros((768, 1024, 3), np.uint8)
+    assert resample_to_scale(img, 700.0, 700.0, 280.0).shape == (307, 410, 3)
+    assert resample_to_scale(img, 280.0, 280.0, 280.0) is img
+
+
+def test_jpeg_roundtrip_is_lossy_at_low_quality_and_off_at_zero():
+    img = pink_noise_image(np.random.default_rng(3), 64, 48)
+    assert jpeg_roundtrip(img, 0) is img
+    low, high = jpeg_roundtrip(img, 20), jpeg_roundtrip(img, 95)
+    err = lambda x: np.abs(x.astype(int) - img).mean()   # noqa: E731
+    assert err(low) > err(high) > 0
+
+
+def test_folds_keep_runs_of_frames_together_and_never_straddle_sources():
+    refs = [ImageRef(None, s, i, 1.0, 1.0) for s, n in (("x", 7), ("y", 5)) for i in range(n)]
+    folds = block_folds(refs, 4, 3)
+    assert folds.tolist() == [0, 0, 0, 1, 1, 1, 2, 3, 3, 3, 0, 0]
+    assert block_folds(refs, 2, None).tolist() == [0] * 7 + [1] * 5
+
+
+def test_too_small_a_real_set_is_one_sentence(sets, tmp_path, capsys):
+    code = main(["realism", "--synthetic", str(sets["shifted"][0]), "--real", str(sets["real"][0]),
+                 "--out", str(tmp_path / "r"), "--block-frames", "4"])
+    assert code == 2 and "too small to be split" in capsys.readouterr().err
+
+
+def test_command_writes_the_document_and_figures_and_resumes(sets, tmp_path, capsys):
+    out = tmp_path / "realism"
+    args = ["realism", "--synthetic", str(sets["shifted"][0]), "--real", *map(str, sets["real"]), "--out", str(out),
+            "--crop-size", "32", "--crops-per-image", "6", "--block-frames", "2", "--classifier-steps", "30"]
+    assert main(args + ["--seeds", "1"]) == 0
+    doc = json.loads((out / "realism.json").read_text())
+    for key in ("fwd", "fwd_floor", "classifier_accuracy", "classifier_floor", "fwd_std", "classifier_accuracy_std",
+                "statistics", "settings", "samples", "command"):
+        assert key in doc
+    for name in doc["figures"]:
+        assert (out / name).stat().st_size > 1000
+    capsys.readouterr()
+    # More seeds later: the seeds already done are taken from the progress record, not recomputed.
+    assert main(args + ["--seeds", "2"]) == 0
+    assert "resuming: seeds 0 already done" in capsys.readouterr().out
+    again = json.loads((out / "realism.json").read_text())
+    assert again["fwd_per_seed"][0] == doc["fwd_per_seed"][0] and len(again["fwd_per_seed"]) == 2
+    assert not list(out.glob(".realism.*")), "the staging folder is cleaned up"
