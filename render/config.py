@@ -5,8 +5,9 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
+from render.camera_options import CameraOptions
 from render.engine import RenderSettings
 from render.resources import check_render_size
 from scenegen.camera import Intrinsics
@@ -23,7 +24,7 @@ _DEFAULT = RenderSettings()
 
 
 @dataclass
-class RenderConfig:
+class RenderConfig(CameraOptions):       # the camera preset and real-camera effects: render/camera_options.py
     scene: str = "rural"
     trajectory: str = "orbit"
     frames: int = 48
@@ -84,9 +85,12 @@ class RenderConfig:
         if not 1.0 < self.hfov_deg < 170.0:
             raise UserError(f"--hfov-deg must be between 1 and 170 degrees, got {self.hfov_deg}")
         check_render_size(*self.size())
+        self.validate_camera(*self.size(), focal_given=self.focal_mm is not None)
 
     def intrinsics(self) -> Intrinsics:
         w, h = self.size()
+        if self.preset_intrinsics(w, h) is not None:
+            return self.preset_intrinsics(w, h)
         if self.focal_mm is not None:
             return Intrinsics.from_focal_mm(self.focal_mm, self.sensor_mm, w, h)
         return Intrinsics.from_fov(self.hfov_deg, w, h)
@@ -106,4 +110,7 @@ class RenderConfig:
         d.pop("out", None)
         d.pop("export_mesh", None)
         d.pop("overwrite", None)
+        for f in fields(CameraOptions):      # effects left off keep the fingerprints of earlier renders
+            if d.get(f.name) == f.default:
+                d.pop(f.name)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

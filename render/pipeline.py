@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from render import postfx
+from render.camera_model import CameraModel
 from render.config import RenderConfig
 from render.depth import clip_depth
 from render.engine import create_engine
@@ -44,6 +45,7 @@ class PreparedJob:
     out: Path
     resume: bool
     edit: object = None         # the SceneSpec edit of a dataset variant (see prepare), or None
+    camera: CameraModel | None = None   # lens and real-camera effects (render/camera_model.py)
 
 
 def _fingerprint(cfg: RenderConfig, edit) -> str:
@@ -66,20 +68,24 @@ def prepare(cfg: RenderConfig, edit=None) -> PreparedJob:
     if resume:
         check_same_world(out, spec_hash)
     trajectory = make_trajectory(cfg.trajectory, planned_on, cfg.intrinsics(), cfg.frames, cfg.seed, cfg.flight)
-    return PreparedJob(cfg, spec, spec_hash, trajectory, out, resume, edit)
+    camera = CameraModel(cfg, trajectory.intrinsics, cfg.seed, spec)     # refuses an impossible lens, writes nothing
+    return PreparedJob(cfg, spec, spec_hash, trajectory, out, resume, edit, camera)
 
 
 def finish_frame(raw_rgb: np.ndarray, raw_depth: np.ndarray, job: PreparedJob, i: int):
     """Engine output -> (sRGB uint8, clipped planar depth, validity mask) for frame i."""
-    traj, intr, weather = job.trajectory, job.trajectory.intrinsics, job.spec.weather
+    traj, weather = job.trajectory, job.spec.weather
+    camera = job.camera
+    intr = camera.engine_intrinsics       # the engine's image: the output camera or a distorted lens's canvas
     rgb = raw_rgb
     if traj.shutter > 0 and traj.shutter_poses is not None:
         start, end = traj.shutter_poses[i]
         rgb = postfx.motion_blur(rgb, raw_depth, intr, traj.poses[i], start, end)
     rgb = postfx.apply_haze(rgb, raw_depth, intr, weather)
     rgb = postfx.apply_rain_look(rgb, weather)
+    rgb, raw_depth = camera.through_lens(rgb, raw_depth, traj.poses[i])
     depth, valid = clip_depth(raw_depth, job.cfg.max_depth)
-    return postfx.display_transform(rgb, job.cfg.exposure), depth, valid
+    return camera.develop(rgb, i, float(traj.timestamps[i]), job.cfg.exposure), depth, valid
 
 
 def _meta(job: PreparedJob, engine) -> dict:
@@ -94,6 +100,7 @@ def _meta(job: PreparedJob, engine) -> dict:
         "render_settings": to_json(cfg.settings()),
         "depth": {"kind": "planar_z", "units": "metres", "max_depth": cfg.max_depth},
         "sun": to_json(job.spec.sun), "sky": to_json(job.spec.sky), "weather": to_json(job.spec.weather),
+        "camera": job.camera.describe(),
         "project_version": project_version,
         "config": to_json(cfg),
         "config_fingerprint": _fingerprint(cfg, job.edit),
@@ -131,16 +138,17 @@ def render_sequence(cfg: RenderConfig, quiet: bool = False, edit=None) -> Path:
 
 def _render_frames(job: PreparedJob, quiet: bool) -> None:
     cfg, out, traj = job.cfg, job.out, job.trajectory
-    engine = create_engine(cfg.engine, job.spec, traj.intrinsics, cfg.settings(),
+    engine = create_engine(cfg.engine, job.spec, job.camera.engine_intrinsics, cfg.settings(),
                            **({"variant": cfg.variant} if cfg.engine == "mitsuba" else {}))
     try:
-        writer = SequenceWriter(out, traj.intrinsics, cfg.max_depth, _meta(job, engine))
+        writer = SequenceWriter(out, traj.intrinsics, cfg.max_depth, _meta(job, engine), distortion=job.camera.lens)
         if cfg.export_mesh:
             export_glb(job.spec, out / "scene.glb")
         seconds: list[float] = []
         n = len(traj)
         for i in range(n):
             record = writer.record_for(i, traj.poses[i], float(traj.timestamps[i]))
+            record.extra.update(job.camera.frame_record(float(traj.timestamps[i])))
             if job.resume and writer.frame_done(i):
                 writer.add_existing(record)
                 continue

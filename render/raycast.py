@@ -18,13 +18,22 @@ def cast_pixel_rays(mesh: trimesh.Trimesh, intr: Intrinsics, camera_to_world: np
     Returns (planar depth (H, W) float64 with +inf where the ray misses, hit points (M, 3), and the
     flat pixel index (M,) of each hit).
     """
+    return cast_camera_rays(mesh, intr.pixel_rays(), camera_to_world)
+
+
+def cast_camera_rays(mesh: trimesh.Trimesh, rays: np.ndarray, camera_to_world: np.ndarray):
+    """First hit along camera-frame directions rays (H, W, 3) with z = 1 (e.g. the rays of a distorted lens).
+
+    Returns (planar depth (H, W) float64, +inf where the ray misses; hit points (M, 3); flat index (M,)).
+    """
     if not trimesh.ray.has_embree:
         raise RuntimeError("embreex is required for exact, fast ray casting (pip install embreex)")
+    h, w = rays.shape[:2]
     pose = np.asarray(camera_to_world, dtype=np.float64)
-    dirs = intr.pixel_rays().reshape(-1, 3) @ pose[:3, :3].T
+    dirs = np.asarray(rays, dtype=np.float64).reshape(-1, 3) @ pose[:3, :3].T
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     origins = np.broadcast_to(pose[:3, 3], dirs.shape)
     locations, index_ray, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
     depth = np.full(len(dirs), np.inf)
     depth[index_ray] = (locations - pose[:3, 3]) @ pose[:3, 2]     # planar z: along the optical axis
-    return depth.reshape(intr.height, intr.width), locations, index_ray
+    return depth.reshape(h, w), locations, index_ray

@@ -77,9 +77,9 @@ class FrameRecord:
 
 
 def cameras_json(intr: Intrinsics, frames: list[FrameRecord], max_depth: float | None,
-                 depth_kind: str = "planar_z") -> dict:
-    """The cameras.json document."""
-    return {
+                 depth_kind: str = "planar_z", distortion=None) -> dict:
+    """The cameras.json document (with "distortion": OpenCV's k1 k2 p1 p2 when the lens is not a pinhole)."""
+    doc = {
         "version": CAMERAS_VERSION,
         "convention": {
             "world": "right-handed, z up, metres",
@@ -94,10 +94,13 @@ def cameras_json(intr: Intrinsics, frames: list[FrameRecord], max_depth: float |
         "K": intr.K.tolist(),
         "frames": [f.to_json() for f in frames],
     }
+    if distortion is not None:
+        doc["distortion"] = distortion.to_json()
+    return doc
 
 
-def transforms_json(intr: Intrinsics, frames: list[FrameRecord]) -> dict:
-    """The same cameras in nerfstudio's transforms.json (OpenGL camera axes, corner-origin cx, cy)."""
+def transforms_json(intr: Intrinsics, frames: list[FrameRecord], distortion=None) -> dict:
+    """The same cameras in nerfstudio's transforms.json (OpenGL camera axes, corner-origin cx, cy, OPENCV k1-p2)."""
     out = {
         "camera_model": "OPENCV",
         "fl_x": intr.fx, "fl_y": intr.fy,
@@ -106,6 +109,8 @@ def transforms_json(intr: Intrinsics, frames: list[FrameRecord]) -> dict:
         "k1": 0.0, "k2": 0.0, "p1": 0.0, "p2": 0.0,
         "frames": [],
     }
+    if distortion is not None:      # render.lens_distortion.LensDistortion
+        out.update(k1=distortion.k1, k2=distortion.k2, p1=distortion.p1, p2=distortion.p2)
     for f in frames:
         if f.camera_to_world is None:
             continue
@@ -127,8 +132,9 @@ class SequenceWriter:
     """
 
     def __init__(self, folder: str | Path, intr: Intrinsics, max_depth: float | None, meta: dict,
-                 depth_kind: str = "planar_z"):
+                 depth_kind: str = "planar_z", distortion=None):
         self.folder = Path(folder)
+        self.distortion = distortion    # a LensDistortion (k1 k2 p1 p2) or None: a pinhole
         self.intr = intr
         self.max_depth = max_depth
         self.meta = meta
@@ -181,8 +187,8 @@ class SequenceWriter:
     def finish(self) -> None:
         frames = [self.frames[i] for i in sorted(self.frames)]
         atomic_write_json(self.folder / "cameras.json",
-                          cameras_json(self.intr, frames, self.max_depth, self.depth_kind))
-        atomic_write_json(self.folder / "transforms.json", transforms_json(self.intr, frames))
+                          cameras_json(self.intr, frames, self.max_depth, self.depth_kind, self.distortion))
+        atomic_write_json(self.folder / "transforms.json", transforms_json(self.intr, frames, self.distortion))
         (self.folder / INCOMPLETE_MARKER).unlink(missing_ok=True)
 
 

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from eval.realism.classifier import ClassifierSettings, two_sample_accuracy
-from eval.realism.crops import (CropSettings, block_folds, common_pixels_per_radian, jpeg_roundtrip,
-                                resample_to_scale)
+from eval.realism.crops import CropSettings, block_folds, common_pixels_per_radian, resample_to_scale
 from eval.realism.fwd import fwd
 from eval.realism.inputs import ImageRef
 from eval.realism.measure import RealismSettings, measure_realism
 from eval.realism.statistics import compare, summarise
+from render.camera_effects import jpeg_roundtrip
 from render.sequence import SequenceWriter
 from scenegen.camera import Intrinsics
 from scenegen.cli import main

@@ -22,6 +22,7 @@ import numpy as np
 from PIL import Image
 
 from eval.realism.inputs import ImageRef
+from render.camera_effects import jpeg_roundtrip
 from scenegen.errors import UserError
 
 
@@ -52,16 +53,6 @@ def resample_to_scale(rgb: np.ndarray, fx: float, fy: float, pixels_per_radian: 
     if size == (w, h):
         return rgb
     return cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
-
-
-def jpeg_roundtrip(rgb: np.ndarray, quality: int) -> np.ndarray:
-    """(H, W, 3) uint8 encoded as JPEG at quality (4:2:0 chroma, as cameras do) and decoded again."""
-    if quality <= 0:
-        return rgb
-    ok, data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-    if not ok:
-        raise RuntimeError("OpenCV could not encode a JPEG")
-    return cv2.cvtColor(cv2.imdecode(data, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
 
 
 def load_at_scale(ref: ImageRef, pixels_per_radian: float, jpeg_quality: int) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from render.camera_options import PRESETS
 from render.config import ENGINES, SCENE_KINDS, RenderConfig
 from scenegen.config import add_dataclass_arguments, resolve_config
 from scenegen.trajectories import TRAJECTORY_KINDS
@@ -20,13 +21,20 @@ _HELP_TEXTS = {
     "sensor_mm": "sensor width in mm", "denoise": "OpenImageDenoise", "max_bounces": "light bounces",
     "texture_size": "pixels per side of each procedural texture", "device": "auto, cpu or gpu",
     "exposure": "display exposure multiplier",
+    "camera": "camera preset: pinhole (of --hfov-deg or --focal-mm) or phantom3 (DJI Phantom 3 Pro: 94 deg diagonal, 4:3)",
+    "auto_exposure": "per-frame exposure drift, standard deviation in stops (0 = off)",
+    "auto_white_balance": "per-frame white-balance drift, standard deviation in stops (0 = off)",
+    "vignetting": "share of light lost in the image corners, cos^4 law (0 = off)",
+    "sensor_noise": "photon shot noise and read noise of the preset's 12 MP sensor, binned to the frame size",
+    "iso": "sensor gain for --sensor-noise", "distortion": "lens distortion k1 k2 p1 p2 (OpenCV); depth stays exact",
+    "jpeg_quality": "pass every frame through JPEG at this quality, stored as the decoded PNG (0 = off)",
 }
 
 
 def add_arguments(parser) -> None:
     add_dataclass_arguments(parser, RenderConfig, _HELP_TEXTS, choices={
         "scene": list(SCENE_KINDS), "trajectory": list(TRAJECTORY_KINDS), "engine": list(ENGINES),
-        "device": ["auto", "cpu", "gpu"]})
+        "device": ["auto", "cpu", "gpu"], "camera": list(PRESETS)})
 
 
 def run(args) -> int:
