@@ -180,3 +180,22 @@ def test_command_writes_the_document_and_figures_and_resumes(sets, tmp_path, cap
     again = json.loads((out / "realism.json").read_text())
     assert again["fwd_per_seed"][0] == doc["fwd_per_seed"][0] and len(again["fwd_per_seed"]) == 2
     assert not list(out.glob(".realism.*")), "the staging folder is cleaned up"
+
+
+def test_report_block_renders_every_number_and_figure(sets, tmp_path):
+    from eval.output import json_ready
+    from eval.realism.report_section import realism_section
+    from eval.report.blocks import to_html, to_markdown
+    from eval.report.content import realism_blocks, realism_figures
+
+    quick = RealismSettings(crop=CropSettings(size=32, per_image=4, block_frames=2),
+                            classifier=ClassifierSettings(steps=20), seeds=1)
+    r = realism_section({"shifted": sets["shifted"][0]}, {"a": sets["real"][0], "b": sets["real"][1]}, quick,
+                        sim_only="sim", real_test="b", log=lambda m: None)
+    doc = json_ready({"realism": r, "matrix": {"sim": {"b": {"delta_1.25": 0.42}}}})
+    figs = realism_figures(doc["realism"], tmp_path, prefix="realism_")
+    blocks = realism_blocks(doc, figs)
+    html = to_html("t", [("realism", blocks)], doc, tmp_path)
+    md = to_markdown("t", [("realism", blocks)], doc)
+    assert html.count("<img") == len(figs) == 5
+    assert "0.4200" in md and "Frechet Wavelet Distance" in md and "n/a" not in md

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
+from eval.realism.figures import write_figures as realism_figures
 from eval.report import figures as F
 from eval.report.blocks import Num
 
@@ -33,6 +34,8 @@ def make_figures(doc: dict, arrays: dict, folder: Path) -> dict[str, str]:
         F.bar_figure(list(m), [v["frechet"] for v in m.values()], "Frechet distance synthetic vs real features",
                      "distance", folder / "frechet.png")
         figs["frechet.png"] = "Frechet distance of pooled encoder features, synthetic vs real test frames"
+    if doc.get("realism"):
+        figs.update(realism_figures(doc["realism"], folder, prefix="realism_"))
     for name, items in arrays["qualitative"].items():
         F.qualitative_figure(items, name, folder / f"qualitative_{name}.png")
         figs[f"qualitative_{name}.png"] = f"best and worst frame of {name}"
@@ -102,6 +105,8 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
             ("table", ["model", "Frechet distance", "synthetic frames", "real frames", "matched (k per side)",
                        "floor (synthetic vs synthetic)", "k", "feature dims"], rows),
             ("figure", "frechet.png", figs["frechet.png"])]))
+    if doc.get("realism"):
+        out.append(("4b. Realism against real photos", realism_blocks(doc, figs)))
     # 5. sgbm
     s = doc.get("sgbm")
     if s and s.get("sequences"):
@@ -139,3 +144,33 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
         ("pre", json.dumps(cfg["plan"], indent=1)),
     ]))
     return out
+
+
+REALISM_STATISTICS = {"colour_lab": "colour (CIE Lab)", "gradient": "gradient magnitude",
+                      "spectrum_slope": "power spectrum slope", "local_contrast": "local contrast"}
+
+
+def realism_blocks(doc: dict, figs: dict[str, str]) -> list:
+    """The realism section: FWD and the classifier test with spreads next to their floors, the statistics."""
+    r = doc["realism"]
+    blocks = [("p", [f"Synthetic sets {', '.join(r['synthetic_sets'])} against real sets {', '.join(r['real_sets'])}, "
+                     "every image resampled to ", Num("realism/settings/pixels_per_radian_used"),
+                     " pixels per radian and re-encoded as JPEG at quality ", Num("realism/settings/crop/jpeg_quality"),
+                     ", compared on random crops of ", Num("realism/settings/crop/size"), " px. Each floor is the "
+                     "same figure between two disjoint halves of the real set (split by runs of frames), at the same "
+                     "sample sizes; mean and standard deviation over ", Num("realism/settings/seeds"), " seeds."]),
+              ("table", ["measure", "synthetic vs real", "spread", "floor (real vs real)", "spread"], [
+                  ["Frechet Wavelet Distance", Num("realism/fwd"), Num("realism/fwd_std"), Num("realism/fwd_floor"),
+                   Num("realism/fwd_floor_std")],
+                  ["classifier accuracy (0.5 = indistinguishable)", Num("realism/classifier_accuracy"),
+                   Num("realism/classifier_accuracy_std"), Num("realism/classifier_floor"),
+                   Num("realism/classifier_floor_std")]]),
+              ("table", ["image statistic", "JS distance synthetic vs real", "floor"],
+               [[label, Num(f"realism/statistics_table/{k}/distance"), Num(f"realism/statistics_table/{k}/floor")]
+                for k, label in REALISM_STATISTICS.items()])]
+    h = r.get("headline_model")
+    if h and (doc.get("matrix", {}).get(h["experiment"], {}).get(h["test"]) or {}).get(HEADLINE) is not None:
+        blocks.append(("p", [f"What matters most: the synthetic-only model {h['experiment']} scores {HEADLINE} ",
+                             Num(f"matrix/{h['experiment']}/{h['test']}/{HEADLINE}"), f" on the real test set {h['test']}."]))
+    blocks += [("figure", n, c) for n, c in figs.items() if n.startswith("realism_")]
+    return blocks
