@@ -19,7 +19,7 @@ class TrainConfig:
     Defaults are the paper's (Hermann et al. 2020, after Monodepth2) unless a comment says otherwise.
     """
 
-    data: list[str] = field(default_factory=list)      # synthetic sequence folders
+    data: list[str] = field(default_factory=list)      # synthetic sequence folders, or datasets (their train split)
     real: list[str] = field(default_factory=list)      # real sequence folders (from import-real)
     mix: float | None = None          # probability that a batch element comes from --real; None: plain union
     out: str = "runs/train"
@@ -55,7 +55,8 @@ class TrainConfig:
     depth_output: str = "auto"        # disparity (the paper's), log, or auto: disparity for none, log otherwise
     min_depth: float = 0.0            # 0: the output's default (disparity 0.1 m, log 1 m)
     max_depth: float = 0.0            # 0: the output's default (disparity 100 m, log 1000 m)
-    pose_input: str = "pair"          # pair: (reference, matching image) per pose; triplet: all three (the paper's)
+    pose_input: str = "auto"          # pair: (reference, matching image) per pose; triplet: all three (the paper's);
+                                      # auto: pair, or with --init the checkpoint's
     num_scales: int = 4
     crop_min_scale: float = 0.8       # random crop keeps this fraction of each side at least (then resized back)
     flip_p: float = 0.5
@@ -79,7 +80,8 @@ PRESETS: dict[str, dict] = {
 }
 
 HELP_TEXTS = {
-    "data": "synthetic sequence folders (from `scenegen render`)",
+    "data": "synthetic sequence folders (from `scenegen render`) or dataset folders (from `scenegen dataset`: "
+            "their train split, and their val split for validation)",
     "real": "real sequence folders (from `scenegen import-real`)",
     "mix": "probability that each batch element is drawn from the --real sets",
     "out": "run folder (config.json, metrics.jsonl, last.pt, best.pt, curves.png)",
@@ -97,10 +99,11 @@ HELP_TEXTS = {
     "depth_weight": "weight of the depth loss beside the photometric term",
     "pose_weight": "weight of the pose loss (metres + 50 x radians) with --supervision depth+pose",
     "depth_output": "how the network's sigmoid becomes depth: disparity (the paper's), log, or auto "
-                    "(disparity with --supervision none, log otherwise)",
+                    "(disparity with --supervision none, log otherwise; with --init the checkpoint's)",
     "min_depth": "smallest depth the network can output, metres (0 = the output's default: 0.1 disparity, 1 log)",
     "max_depth": "largest depth the network can output, metres (0 = the output's default: 100 disparity, 1000 log)",
-    "pose_input": "pair (reference + one matching image per pose) or triplet (all three frames, the paper's)",
+    "pose_input": "pair (reference + one matching image per pose), triplet (all three frames, the paper's) or auto "
+                  "(pair; with --init the checkpoint's)",
     "val_smoothing": "best.pt is kept where the mean of the last this-many validation figures is best",
     "precision": "fp32, or bf16 (network under bfloat16 autocast; warp and losses stay fp32; 1.4x faster on "
                  "CPUs with AVX512-BF16, see BENCHMARKS.md)",
@@ -178,8 +181,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError(f"--supervision {cfg.supervision} is not one of {', '.join(SUPERVISION_MODES)}")
     if cfg.depth_output not in ("auto",) + DEPTH_OUTPUTS:
         raise UserError(f"--depth-output {cfg.depth_output} is not one of auto, {', '.join(DEPTH_OUTPUTS)}")
-    if cfg.pose_input not in POSE_INPUTS:
-        raise UserError(f"--pose-input {cfg.pose_input} is not one of {', '.join(POSE_INPUTS)}")
+    if cfg.pose_input not in ("auto",) + POSE_INPUTS:
+        raise UserError(f"--pose-input {cfg.pose_input} is not one of auto, {', '.join(POSE_INPUTS)}")
     if cfg.supervision != "none" and not cfg.data:
         raise UserError(f"--supervision {cfg.supervision} learns from synthetic frames; give them with --data")
     if not (cfg.depth_weight >= 0 and cfg.pose_weight >= 0):

@@ -17,7 +17,7 @@ from scenegen.config import to_json
 from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, image_metrics
 from scenegen.errors import UserError
 from train.augment import AugmentSettings
-from train.checkpoint import load_checkpoint, load_weights, save_checkpoint
+from train.checkpoint import load_checkpoint, load_weights, network_options, save_checkpoint
 from train.config import TrainConfig, depth_output, depth_range, parse_resolution, translation_scale, validate
 from train.datasets import TripletData, open_source
 from train.distributed import Processes, start_processes
@@ -45,7 +45,8 @@ class Validator:
     the --val-data worlds (up to val_max_frames each, evenly spread), or without them the held-out last run of
     each training sequence; where no such frame exists, the photometric loss of held-out triplets (lower is
     better); else the training loss. A single validation swings with the frames it happens to see, so best.pt
-    is chosen on the mean of the last val_smoothing figures, not on one peak."""
+    is chosen on the mean of the last val_smoothing figures, not on one peak, from the val_smoothing-th
+    validation on (a run with fewer validations keeps its final weights)."""
 
     def __init__(self, data: TripletData, val_sequences: list[Sequence], cfg: TrainConfig, settings: ObjectiveSettings):
         self.data, self.cfg, self.settings = data, cfg, settings
@@ -71,6 +72,9 @@ class Validator:
         """Record a figure; the mean of the last val_smoothing figures (NaN while any of them is NaN)."""
         self.history.append(value)
         return float(np.mean(self.history[-self.cfg.val_smoothing:]))
+
+    def window_full(self) -> bool:
+        return len(self.history) >= self.cfg.val_smoothing
 
     @torch.no_grad()
     def __call__(self, model: DepthPoseModel, device, recent_train_loss: float) -> dict[str, float]:
@@ -116,26 +120,77 @@ def evenly_spread(n: int, limit: int) -> list[int]:
     return sorted(set(np.linspace(0, n - 1, limit).round().astype(int).tolist()))
 
 
+def data_folders(cfg: TrainConfig) -> tuple[list[str], list[str]]:
+    """(synthetic training folders, validation folders): a dataset folder (`scenegen dataset`) among --data gives
+    its train split, and its val split becomes the validation worlds unless --val-data names others; a dataset
+    among --val-data gives its val split."""
+    from scenegen.dataset.manifest import is_dataset, sequence_folders
+
+    train_folders, val_folders, dataset_vals = [], [], []
+    for folder in cfg.data:
+        if is_dataset(folder):
+            train_folders += [str(p) for p in sequence_folders(folder, "train")]
+            dataset_vals += [str(p) for p in optional_split(folder, "val")]
+        else:
+            train_folders.append(folder)
+    for folder in cfg.val_data:
+        val_folders += [str(p) for p in sequence_folders(folder, "val")] if is_dataset(folder) else [folder]
+    return train_folders, (val_folders or dataset_vals)
+
+
+def optional_split(dataset: str, split: str) -> list:
+    """The complete folders of a dataset's split, or none when the split is empty."""
+    from scenegen.dataset.manifest import read_manifest, sequence_folders
+
+    has = any(e.get("split") == split and e.get("complete") for e in read_manifest(dataset)["sequences"])
+    return sequence_folders(dataset, split) if has else []
+
+
 def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence]]:
     """The training triplets and the validation worlds (empty: validate on held-out runs of the training data)."""
     width, height = parse_resolution(cfg.resolution)
-    val_sequences = [read_sequence(f) for f in cfg.val_data]
+    train_folders, val_folders = data_folders(cfg)
+    val_sequences = [read_sequence(f) for f in val_folders]
     for seq in val_sequences:
         if not seq.has_depth():
             raise UserError(f"--val-data {seq.folder} has no depth; validation worlds must be synthetic sequences")
     val_fraction = 0.0 if val_sequences else cfg.val_fraction
     open_ = lambda folder, real: open_source(folder, width, height, cfg.frame_offset, cfg.target_flow,
                                              val_fraction, real)
-    synthetic = [open_(f, False) for f in cfg.data]
+    synthetic = [open_(f, False) for f in train_folders]
     real = [open_(f, True) for f in cfg.real]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
     return TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none"), val_sequences
 
 
 def build_model(cfg: TrainConfig) -> DepthPoseModel:
+    """A freshly initialised network (seeded by cfg.seed) with the output, range and pose head cfg asks for."""
+    torch.manual_seed(cfg.seed)
     low, high = depth_range(cfg)
-    return DepthPoseModel(cfg.num_scales, low, high, depth_output=depth_output(cfg), pose_input=cfg.pose_input,
+    pose_input = "pair" if cfg.pose_input == "auto" else cfg.pose_input
+    return DepthPoseModel(cfg.num_scales, low, high, depth_output=depth_output(cfg), pose_input=pose_input,
                           translation_scale=translation_scale(cfg))
+
+
+def initial_model(cfg: TrainConfig, resume_record: dict | None) -> DepthPoseModel:
+    """The network a run starts from: fresh, or with --init exactly the given checkpoint's weights and network
+    options (its depth output, range and pose head; a different --depth-output or --pose-input is refused).
+    A resumed run's weights are loaded later, from last.pt."""
+    if not cfg.init or resume_record is not None:
+        model = build_model(cfg)
+        if cfg.imagenet_weights and resume_record is None:
+            load_imagenet_weights(model.encoder, cfg.imagenet_weights)
+        return model
+    record = load_checkpoint(cfg.init)
+    options = network_options(record)
+    for key, flag in (("depth_output", cfg.depth_output), ("pose_input", cfg.pose_input)):
+        if flag != "auto" and flag != options[key]:
+            raise UserError(f"--init {cfg.init} was trained with --{key.replace('_', '-')} {options[key]}, not {flag}; "
+                            f"leave the flag out to keep the checkpoint's")
+    torch.manual_seed(cfg.seed)
+    model = DepthPoseModel(cfg.num_scales, record["min_depth"], record["max_depth"], **options)
+    load_weights(model, record, cfg.init)
+    return model
 
 
 def _check_resume_config(saved: dict, cfg: TrainConfig, path: Path) -> None:
@@ -179,12 +234,7 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
                                  supervision=cfg.supervision, depth_weight=cfg.depth_weight, pose_weight=cfg.pose_weight)
     validator = Validator(data, val_sequences, cfg, settings)
 
-    torch.manual_seed(cfg.seed)
-    model = build_model(cfg)
-    if cfg.imagenet_weights:
-        load_imagenet_weights(model.encoder, cfg.imagenet_weights)
-    if cfg.init and resume_record is None:
-        load_weights(model, load_checkpoint(cfg.init), cfg.init)
+    model = initial_model(cfg, resume_record)
     model.to(device).train()
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
     stepper = model  # what the training step calls: the model itself, or DDP around it
@@ -214,6 +264,9 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
     if step == 0 and procs.is_main:
         metrics.append({"kind": "start", "step": 0, "architecture": ARCHITECTURE, "validation": validator.metric,
                         "validation_higher_is_better": validator.higher_is_better,
+                        "supervision": cfg.supervision, "depth_output": model.depth_output,
+                        "depth_range": [model.min_depth, model.max_depth],
+                        "validation_worlds": [str(q.folder) for q in val_sequences],
                         "frame_offsets": {str(s.sequence.folder): s.offset for s in data.sources},
                         "train_triplets": items_per_epoch, "steps_per_epoch": steps_per_epoch,
                         "device": str(device), "processes": procs.world_size})
@@ -226,19 +279,21 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
                         step=step, epoch=epoch, position=position, best=best, best_step=best_step,
                         val_history=validator.history, rng_torch=torch.get_rng_state())
 
-    def validate_and_save(recent_loss: float):
+    def validate_and_save(recent_loss: float, final: bool = False):
         nonlocal saved_step
         if procs.is_main:
-            validate_and_save_main(recent_loss)
+            validate_and_save_main(recent_loss, final or step >= total_steps)
         procs.barrier()
         saved_step = step
 
-    def validate_and_save_main(recent_loss: float):
+    def validate_and_save_main(recent_loss: float, final: bool):
         nonlocal best, best_step
         scores = validator(model, device, recent_loss)
         value = scores["value"]
         smoothed = validator.smoothed(value)
-        improved = math.isfinite(smoothed) and validator.better(smoothed, best)
+        # A figure counts once the window is full; a run too short for one keeps its final weights.
+        counts = validator.window_full() or (final and best is None)
+        improved = counts and math.isfinite(smoothed) and validator.better(smoothed, best)
         if improved:
             best, best_step = smoothed, step
             save_checkpoint(best_path, model, (width, height), config_json, step=step,
@@ -286,7 +341,7 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
             if not cfg.val_every:
                 validate_and_save(float(np.mean(epoch_losses[-steps_per_epoch:])))
     if saved_step != step:
-        validate_and_save(float(np.mean(epoch_losses[-steps_per_epoch:])) if epoch_losses else float("nan"))
+        validate_and_save(float(np.mean(epoch_losses[-steps_per_epoch:])) if epoch_losses else float("nan"), final=True)
     if not procs.replicas_agree(model):
         raise UserError(f"the {procs.world_size} processes ended with different weights; the run in {out} is not trustworthy")
     if procs.is_main:
