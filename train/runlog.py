@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from scenegen.atomic import atomic_write_bytes
+from scenegen.errors import UserError
 
 
 def format_eta(seconds: float) -> str:
@@ -28,8 +29,7 @@ class MetricsLog:
     def truncate_after(self, step: int) -> None:
         if not self.path.is_file():
             return
-        kept = [line for line in self.path.read_text().splitlines()
-                if line.strip() and json.loads(line).get("step", 0) <= step]
+        kept = [json.dumps(r) for r in self.records() if r.get("step", 0) <= step]
         atomic_write_bytes(self.path, ("\n".join(kept) + "\n" if kept else "").encode())
 
     def append(self, record: dict) -> None:
@@ -43,9 +43,20 @@ class MetricsLog:
         return bool(records) and records[-1].get("kind") == "done"
 
     def records(self) -> list[dict]:
+        """The records; a torn last line (a write cut short by a full disk) is dropped, a corrupt one elsewhere
+        is a UserError."""
         if not self.path.is_file():
             return []
-        return [json.loads(line) for line in self.path.read_text().splitlines() if line.strip()]
+        lines = [line for line in self.path.read_text(errors="replace").splitlines() if line.strip()]
+        out = []
+        for k, line in enumerate(lines):
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                if k == len(lines) - 1:
+                    break
+                raise UserError(f"{self.path} line {k + 1} is corrupt; restore the file or start a new --out") from None
+        return out
 
 
 def plot_curves(records: list[dict], path: Path) -> None:

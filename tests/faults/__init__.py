@@ -1,0 +1,1 @@
+"""The fault-injection suite: kills, full disks, bad inputs, reruns that must give identical files."""
