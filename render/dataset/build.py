@@ -10,6 +10,7 @@ without stopping the others.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections import Counter, deque
@@ -21,7 +22,7 @@ from render.sequence import INCOMPLETE_MARKER
 from scenegen.atomic import atomic_write_bytes, folder_lock
 from scenegen.config import build_dataclass
 from scenegen.dataset.manifest import MANIFEST, new_manifest, read_manifest, write_manifest
-from scenegen.dataset.plan import Plan, load_plan
+from scenegen.dataset.plan import PER_SEQUENCE_KEYS, Plan, load_plan
 from scenegen.dataset.tasks import SEQUENCES_DIR, Task, plan_tasks
 from scenegen.errors import UserError
 
@@ -41,10 +42,17 @@ class TasksFailed(UserError):
         self.manifest = manifest
 
 
-def check_tasks(tasks: list[Task], where: str) -> None:
+def check_tasks(plan: Plan, tasks: list[Task], where: str) -> None:
     """Build and validate every task's RenderConfig: a bad [render] setting fails before anything is written."""
+    known = [f.name for f in dataclasses.fields(RenderConfig) if f.name not in PER_SEQUENCE_KEYS]
+    for key in plan.render:
+        if key.replace("-", "_") not in known:
+            raise UserError(f"unknown key {key!r} in [render] of {where}; known keys: {', '.join(known)}")
     for task in tasks:
-        build_dataclass(RenderConfig, task.render_values(), f"[render] of {where}").validate()
+        try:
+            build_dataclass(RenderConfig, task.render_values(), f"[render] of {where}").validate()
+        except UserError as exc:
+            raise UserError(f"[render] of {where}: {exc}") from None
 
 
 def check_options(workers: int | None, ray_address: str | None, retries: int) -> None:
@@ -137,7 +145,7 @@ def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2,
     plan_path = Path(plan_path)
     plan = load_plan(plan_path)
     tasks = plan_tasks(plan)
-    check_tasks(tasks, f"plan {plan_path}")
+    check_tasks(plan, tasks, f"plan {plan_path}")
     root = Path(out_dir).resolve()
     old = existing_manifest(root, plan)
     root.mkdir(parents=True, exist_ok=True)

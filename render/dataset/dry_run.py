@@ -64,7 +64,7 @@ def dry_run(plan_path, out_dir, workers=None, ray_address=None, log=print) -> di
     check_options(workers, ray_address, 0)
     plan = load_plan(plan_path)
     tasks = plan_tasks(plan)
-    check_tasks(tasks, f"plan {plan_path}")
+    check_tasks(plan, tasks, f"plan {plan_path}")
     root = Path(out_dir).resolve()
     old = existing_manifest(root, plan) or {"sequences": []}
     done = {e["name"] for e in old["sequences"] if still_complete(root, e)}

@@ -1,11 +1,17 @@
-"""Remove a seeded share of the buildings of a generated world, walls, roofs and roof clutter together.
+"""Remove a seeded share of the buildings of a generated world, with everything that belongs to them.
 
 The world generators merge the parts of many buildings into one MeshObject per (category, material),
-so a building is found again from the geometry: the wall faces of one object that share corners
-(positions rounded to a millimetre) form one building; buildings whose footprints (convex hulls of the
-walls seen from above) mostly overlap, such as a courtyard's inner and outer walls, are one site; every
-roof and roof-clutter face belongs to the site nearest its centre, within the eaves. The ground stays
-(the generators lay it under the buildings too), so a removed building leaves an empty lot.
+so buildings are found again from the geometry:
+- a connected part of a mesh is a set of faces sharing corners (positions rounded to a millimetre);
+- each connected part of a wall object (category ``building``) is a wall ring; its footprint is the
+  convex hull of its vertices seen from above; rings whose footprints mostly overlap (a courtyard's
+  inner and outer walls) are one site;
+- a connected part of a building-part object (roof, chimney, door, ...: PART_CATEGORIES) that lies
+  within the footprint of a site (widened by the eaves) and rises above its base belongs to it; one
+  that spans several sites (a roof over two wall rings) joins them into one.
+Trees, cars and the ground are never parts of a building, even where they stand in a courtyard, so a
+removed building leaves an empty lot. A new kind of building part in the generators belongs in
+PART_CATEGORIES (or it stays behind, floating, in the variants that remove buildings).
 """
 
 from __future__ import annotations
@@ -21,75 +27,116 @@ from scenegen.spec import MeshObject, SceneSpec
 from scenegen.worlds.heights import height_grid
 
 WALL_CATEGORIES = ("building",)
-ON_BUILDING_CATEGORIES = ("roof", "roof_clutter")
-EAVES_M = 1.5               # a roof face this far outside its walls' footprint still belongs to them
+PART_CATEGORIES = ("roof", "roof_clutter", "chimney", "gutter", "door", "window", "balcony", "solar_panel",
+                   "antenna", "awning")
+EAVES_M = 1.5               # a part this far outside the walls' footprint still belongs to them
+ABOVE_BASE_M = 0.3          # a part must rise this far above the walls' base (flat ground patches do not)
 _SAME_SITE_OVERLAP = 0.5    # footprints overlapping by this share of the smaller one are one site
 
 
-def _wall_parts(obj: MeshObject) -> tuple[np.ndarray, int]:
-    """(M,) connected-part label of each face (faces joined where they share a rounded corner), and the count."""
+def connected_parts(obj: MeshObject) -> tuple[np.ndarray, np.ndarray, int]:
+    """(N,) part of each vertex (-1: in no face), (M,) part of each face, number of parts."""
     _, vid = np.unique(np.round(obj.vertices * 1000.0).astype(np.int64), axis=0, return_inverse=True)
     vid = vid.reshape(-1)
+    n = int(vid.max()) + 1
     f = vid[obj.faces]
-    n = int(vid.max()) + 1 if len(vid) else 0
-    rows = np.concatenate([f[:, 0], f[:, 1]])
-    cols = np.concatenate([f[:, 1], f[:, 2]])
+    rows, cols = np.concatenate([f[:, 0], f[:, 1]]), np.concatenate([f[:, 1], f[:, 2]])
     graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
-    count, labels = connected_components(graph, directed=False)
-    used, face_part = np.unique(labels[f[:, 0]], return_inverse=True)
-    return face_part.reshape(-1), len(used)
+    _, component = connected_components(graph, directed=False)
+    used, face_part = np.unique(component[f[:, 0]], return_inverse=True)
+    lookup = np.full(len(component), -1)
+    lookup[used] = np.arange(len(used))
+    return lookup[component[vid]], face_part.reshape(-1), len(used)
 
 
-def _merge_overlapping(hulls: list) -> np.ndarray:
-    """Site index of each footprint: footprints that mostly overlap share one (union-find)."""
-    parent = list(range(len(hulls)))
+def _part_bounds(vertices: np.ndarray, vertex_part: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) lower and upper corners of each part's bounding box."""
+    on = vertex_part >= 0
+    low, high = np.full((n, 3), np.inf), np.full((n, 3), -np.inf)
+    np.minimum.at(low, vertex_part[on], vertices[on])
+    np.maximum.at(high, vertex_part[on], vertices[on])
+    return low, high
 
-    def root(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
+
+class _Sites:
+    """Union-find over wall rings: rings joined into one site."""
+
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+
+    def root(self, i: int) -> int:
+        while self.parent[i] != i:
+            self.parent[i] = self.parent[self.parent[i]]
+            i = self.parent[i]
         return i
 
-    tree = shapely.STRtree(hulls)
-    a, b = tree.query(hulls, predicate="intersects")
-    for i, j in zip(a, b):
-        if i < j:
-            shared = hulls[i].intersection(hulls[j]).area
-            if shared > _SAME_SITE_OVERLAP * min(hulls[i].area, hulls[j].area):
-                parent[root(i)] = root(j)
-    roots = [root(i) for i in range(len(hulls))]
-    _, site = np.unique(roots, return_inverse=True)
-    return site.reshape(-1)
+    def join(self, i: int, j: int) -> None:
+        self.parent[self.root(i)] = self.root(j)
 
 
 def building_sites(spec: SceneSpec) -> tuple[dict[int, np.ndarray], int]:
-    """Site label per face (-1: no building) of every wall, roof and roof-clutter object, and the site count.
+    """Site of every face (-1: not part of a building) of each object that has building faces, and the count.
 
-    Returns ({object index: (M,) int labels}, number of sites).
+    Returns ({object index: (M,) int site labels}, number of sites).
     """
-    walls = [i for i, o in enumerate(spec.objects) if o.category in WALL_CATEGORIES and len(o.faces)]
-    part_of, hulls = {}, []
-    for i in walls:
-        obj = spec.objects[i]
-        parts, n = _wall_parts(obj)
-        part_of[i] = parts + len(hulls)
-        for p in range(n):
-            xy = obj.vertices[np.unique(obj.faces[parts == p]), :2]
-            hulls.append(shapely.MultiPoint(xy).convex_hull.buffer(0.05))
-    if not hulls:
-        return {}, 0
-    site_of_hull = _merge_overlapping(hulls)
-    labels = {i: site_of_hull[part_of[i]] for i in walls}
-    tree = shapely.STRtree(hulls)
+    rings, base, ring_of = [], [], {}
     for i, obj in enumerate(spec.objects):
-        if obj.category not in ON_BUILDING_CATEGORIES or not len(obj.faces):
+        if obj.category not in WALL_CATEGORIES or not len(obj.faces):
             continue
-        centres = obj.vertices[obj.faces].mean(axis=1)[:, :2]
-        face_idx, hull_idx = tree.query_nearest(shapely.points(centres), max_distance=EAVES_M, all_matches=False)
-        site = np.full(len(obj.faces), -1, dtype=np.int64)
-        site[face_idx] = site_of_hull[hull_idx]
-        labels[i] = site
-    return labels, int(site_of_hull.max()) + 1
+        vertex_part, face_part, n = connected_parts(obj)
+        low, _ = _part_bounds(obj.vertices, vertex_part, n)
+        ring_of[i] = face_part + len(rings)
+        for p in range(n):
+            rings.append(shapely.MultiPoint(obj.vertices[vertex_part == p, :2]).convex_hull.buffer(0.05))
+            base.append(low[p, 2])
+    if not rings:
+        return {}, 0
+    sites = _Sites(len(rings))
+    tree = shapely.STRtree(rings)
+    for a, b in zip(*tree.query(rings, predicate="intersects")):
+        if a < b and rings[a].intersection(rings[b]).area > _SAME_SITE_OVERLAP * min(rings[a].area, rings[b].area):
+            sites.join(int(a), int(b))
+    reach = [r.buffer(EAVES_M) for r in rings]
+    reach_tree = shapely.STRtree(reach)
+    base = np.asarray(base)
+    attached: dict[int, tuple[np.ndarray, dict[int, int]]] = {}      # object -> (face parts, part -> ring)
+    for i, obj in enumerate(spec.objects):
+        if obj.category not in PART_CATEGORIES or not len(obj.faces):
+            continue
+        vertex_part, face_part, n = connected_parts(obj)
+        low, high = _part_bounds(obj.vertices, vertex_part, n)
+        boxes = shapely.box(low[:, 0], low[:, 1], high[:, 0], high[:, 1])
+        part_idx, ring_idx = reach_tree.query(boxes, predicate="intersects")
+        order = np.argsort(vertex_part, kind="stable")
+        starts = np.searchsorted(vertex_part[order], np.arange(n + 1))
+        owners: dict[int, int] = {}
+        for p in np.unique(part_idx):
+            near = ring_idx[part_idx == p]
+            if high[p, 2] < base[near].min() + ABOVE_BASE_M:
+                continue
+            xy = obj.vertices[order[starts[p]:starts[p + 1]], :2]
+
+            def inside(area) -> bool:
+                return bool(shapely.contains_xy(area, xy[:, 0], xy[:, 1]).all())
+
+            alone = [r for r in near if inside(reach[r])]
+            if alone:
+                owners[int(p)] = int(alone[0])
+            elif len(near) > 1 and inside(shapely.union_all([reach[r] for r in near])):
+                for r in near[1:]:
+                    sites.join(int(r), int(near[0]))
+                owners[int(p)] = int(near[0])
+        if owners:
+            attached[i] = (face_part, owners)
+    roots = np.array([sites.root(r) for r in range(len(rings))])
+    _, site_of_ring = np.unique(roots, return_inverse=True)
+    labels = {i: site_of_ring[parts] for i, parts in ring_of.items()}
+    for i, (face_part, owners) in attached.items():
+        part_site = np.full(int(face_part.max()) + 1, -1)
+        for p, r in owners.items():
+            part_site[p] = site_of_ring[r]
+        labels[i] = part_site[face_part]
+    return labels, int(site_of_ring.max()) + 1
 
 
 def _keep_faces(obj: MeshObject, keep: np.ndarray) -> MeshObject | None:

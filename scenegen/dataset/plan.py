@@ -23,7 +23,7 @@ from scenegen.worlds import WORLD_KINDS
 from scenegen.worlds.config import WorldConfig
 
 # RenderConfig keys a plan may not set in [render]: each sequence's own, or the dataset's.
-PER_SEQUENCE_KEYS = ("scene", "trajectory", "frames", "seed", "out", "world", "flight")
+PER_SEQUENCE_KEYS = ("scene", "trajectory", "frames", "seed", "out", "world", "flight", "overwrite")
 _NAME = re.compile(r"[a-z0-9][a-z0-9_-]*")
 
 _TOP_KEYS = ("name", "seeds", "frames", "render", "world", "flight", "groups", "split", "variants", "resources")

@@ -1,0 +1,140 @@
+"""`scenegen dataset` end to end with Cycles: the tiny plan with 1 and 2 local workers and on Ray started
+locally gives identical files; the manifest contract; rendered variants; reruns; failures retried and
+reported without stopping the others; the dry run. Tiny worlds, 64x64, one sample."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from render.dataset import TasksFailed, build_dataset
+from render.sequence import read_sequence
+from scenegen.cli import main
+from scenegen.dataset.manifest import MANIFEST, file_checksums, sequence_folders
+
+pytestmark = [pytest.mark.blender, pytest.mark.slow]
+
+pytest.importorskip("bpy")
+
+TINY = Path(__file__).resolve().parents[1] / "plans" / "tiny.toml"
+SMALL = """
+seeds = [40, 50]
+frames = 2
+[render]
+resolution = "64x48"
+samples = 1
+texture_size = 32
+[world]
+size_m = 400.0
+urban_grid_m = 8.0
+[[groups]]
+scene = "urban"
+trajectory = "flyover"
+count = 2
+"""
+
+
+def _checksums(manifest):
+    return {e["name"]: e["checksums"] for e in manifest["sequences"]}
+
+
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tiny") / "one"
+    lines = []
+    manifest = build_dataset(TINY, root, workers=1, log=lines.append)
+    return root, manifest, lines
+
+
+def test_one_worker_renders_every_sequence_with_progress(one_worker):
+    root, manifest, lines = one_worker
+    assert all(e["complete"] for e in manifest["sequences"]) and not manifest["failed"]
+    progress = [line for line in lines if "frames/s" in line and "ETA" in line]
+    assert len(progress) >= len(manifest["sequences"])
+    assert "8/8 sequences" in progress[-1]
+
+
+def test_manifest_contract(one_worker):
+    root, manifest, _ = one_worker
+    on_disk = json.loads((root / MANIFEST).read_text())
+    assert on_disk["plan_hash"] == manifest["plan_hash"] and on_disk["plan"]["name"] == "tiny"
+    for entry in on_disk["sequences"]:
+        for key in ("name", "path", "split", "seed", "scene", "trajectory", "frames", "complete", "checksums"):
+            assert key in entry
+        assert entry["split"] in ("train", "val", "test") and not Path(entry["path"]).is_absolute()
+        assert entry["checksums"] == file_checksums(root / entry["path"])
+        assert len([p for p in entry["checksums"] if p.startswith("rgb/")]) == entry["frames"]
+    train = sequence_folders(root, "train")
+    assert [f.name for f in train] == [e["name"] for e in on_disk["sequences"] if e["split"] == "train"]
+    assert len(read_sequence(train[0])) == 3
+    meta = json.loads((train[0] / "meta.json").read_text())
+    assert meta["config"]["out"] == f"sequences/{train[0].name}"     # relative: the same bytes anywhere
+
+
+def test_two_local_workers_give_identical_files(one_worker, tmp_path):
+    manifest = build_dataset(TINY, tmp_path / "two", workers=2, log=lambda line: None)
+    assert _checksums(manifest) == _checksums(one_worker[1])
+
+
+def test_ray_local_gives_identical_files(one_worker, tmp_path):
+    pytest.importorskip("ray")
+    lines = []
+    manifest = build_dataset(TINY, tmp_path / "ray", ray_address="local", log=lines.append)
+    assert any("Ray (local" in line for line in lines)
+    assert _checksums(manifest) == _checksums(one_worker[1])
+
+
+def test_rendered_variants_share_depth_where_only_the_light_changed(one_worker):
+    sums = _checksums(one_worker[1])
+    base, dusk = sums["urban-flyover-000105"], sums["urban-flyover-000105-dusk"]
+    fewer = sums["urban-flyover-000105-fewer-buildings"]
+    depth = [p for p in base if p.startswith("depth/")]
+    assert all(dusk[p] == base[p] for p in depth + ["cameras.json"])
+    assert any(dusk[p] != base[p] for p in base if p.startswith("rgb/"))
+    assert fewer["cameras.json"] == base["cameras.json"]
+    assert any(fewer[p] != base[p] for p in depth)
+
+
+def test_rerun_renders_nothing(one_worker):
+    root, manifest, _ = one_worker
+    stamps = {p: p.stat().st_mtime_ns for p in (root / "sequences").rglob("*") if p.is_file()}
+    lines = []
+    again = build_dataset(TINY, root, workers=2, log=lines.append)
+    assert "nothing to do" in lines[-1]
+    assert _checksums(again) == _checksums(manifest)
+    assert stamps == {p: p.stat().st_mtime_ns for p in (root / "sequences").rglob("*") if p.is_file()}
+
+
+def test_failed_task_is_retried_reported_with_its_seed_and_others_finish(tmp_path, capsys):
+    plan = tmp_path / "small.toml"
+    plan.write_text(SMALL)
+    root = tmp_path / "ds"
+    blocked = root / "sequences" / "urban-flyover-000041"
+    blocked.mkdir(parents=True)
+    (blocked / "notes.txt").write_text("not a sequence")
+    assert main(["dataset", "--plan", str(plan), "--out", str(root), "--workers", "2", "--retries", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "retry 1/1" in err and "urban-flyover-000041 (seed 41)" in err and "already holds other data" in err
+    manifest = json.loads((root / MANIFEST).read_text())
+    state = {e["name"]: e["complete"] for e in manifest["sequences"]}
+    assert state == {"urban-flyover-000040": True, "urban-flyover-000041": False}
+    assert [(f["name"], f["seed"]) for f in manifest["failed"]] == [("urban-flyover-000041", 41)]
+    with pytest.raises(TasksFailed) as failure:
+        build_dataset(plan, root, workers=1, retries=0, log=lambda line: None)
+    assert failure.value.exit_code == 1 and "seed 41" in str(failure.value)
+    (blocked / "notes.txt").unlink()
+    lines = []
+    manifest = build_dataset(plan, root, workers=1, retries=0, log=lines.append)
+    assert all(e["complete"] for e in manifest["sequences"]) and not manifest["failed"]
+    assert any("1 of 2 sequences to render" in line for line in lines)
+
+
+def test_dry_run_lists_tasks_and_estimates_time_without_writing(tmp_path, capsys):
+    plan = tmp_path / "small.toml"
+    plan.write_text(SMALL)
+    out = tmp_path / "ds"
+    assert main(["dataset", "--plan", str(plan), "--out", str(out), "--dry-run", "--workers", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "urban-flyover-000040" in err and "urban-flyover-000041" in err
+    assert "s per frame" in err and "estimate: 2 sequences, 4 frames" in err and "2 local workers" in err
+    assert not out.exists()
