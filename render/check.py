@@ -88,21 +88,33 @@ def _check_depth(path: Path, size: tuple[int, int], max_depth, report: CheckRepo
     if outside.any():
         report.add(path, f"holds {int(outside.sum())} depth values outside [0, {max_depth}] m "
                          f"(from {float(depth.min()):.3g} to {float(depth.max()):.3g})")
+        return None
     return depth
 
 
 def _check_frames(folder: Path, cams: dict, report: CheckReport) -> None:
     size = (cams["width"], cams["height"])
     max_depth = (cams.get("depth") or {}).get("max_depth")
+    clipped = "clipped" in str((cams.get("depth") or {}).get("invalid", ""))
     for frame in cams["frames"]:
         report.frames += 1
         _check_image(folder / frame["rgb"], size, report)
         depth = _check_depth(folder / frame["depth"], size, max_depth, report) if frame.get("depth") else None
         if frame.get("mask"):
             mask = _check_image(folder / frame["mask"], size, report, reader=read_mask)
-            if mask is not None and depth is not None and (mask & ~(depth > 0)).any():
-                report.add(folder / frame["mask"], f"marks {int((mask & ~(depth > 0)).sum())} pixels valid where "
-                                                   f"{frame['depth']} holds no depth")
+            if mask is not None and depth is not None:
+                _check_mask(folder / frame["mask"], mask, depth, max_depth, clipped, report)
+
+
+def _check_mask(path: Path, mask: np.ndarray, depth: np.ndarray, max_depth, clipped: bool, report: CheckReport):
+    """Valid pixels hold a depth in (0, max]; where the convention clips misses to max (rendered sequences),
+    invalid pixels hold exactly max."""
+    wrong = mask & ~((depth > 0) & (depth <= (np.inf if max_depth is None else max_depth)))
+    if clipped and max_depth is not None:
+        wrong |= ~mask & (depth != np.float32(max_depth))
+    if wrong.any():
+        report.add(path, f"disagrees with the depth on {int(wrong.sum())} pixels (valid where there is no surface "
+                         f"closer than the maximum, or the other way round)")
 
 
 def _check_unlisted(folder: Path, cams: dict | None, report: CheckReport) -> None:

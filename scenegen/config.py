@@ -1,7 +1,8 @@
 """Configuration as dataclasses: flags generated from fields, TOML files, and the resolved JSON record.
 
 Precedence: a flag given on the command line > the same key in ``--config FILE`` (TOML) > the
-dataclass default. Field ``frame_offset`` is flag ``--frame-offset`` and TOML key ``frame_offset`` (or
+dataclass default. A relative path in the file (``out``, ``data``, ...: PATH_SETTINGS) is taken from the
+file's folder. Field ``frame_offset`` is flag ``--frame-offset`` and TOML key ``frame_offset`` (or
 ``frame-offset``). Nested dataclass fields are TOML tables (``[world]``, ``[flight]``) and have no flags.
 Every problem is a :class:`UserError` naming the key and the fix.
 """
@@ -127,13 +128,28 @@ def build_dataclass(cls, values: dict, where: str = "config"):
         raise UserError(f"invalid {where}: {exc}") from exc
 
 
+# Settings that name files or folders: a relative one in a --config file is taken from that file's folder (as a
+# person reading the file expects), one given as a flag from the current folder.
+PATH_SETTINGS = frozenset({"out", "data", "real", "val_data", "init", "imagenet_weights", "colmap", "spec_dir"})
+
+
+def _from_folder(value, folder: Path):
+    if isinstance(value, list):
+        return [_from_folder(v, folder) for v in value]
+    if isinstance(value, str) and value and not Path(value).expanduser().is_absolute():
+        return str(folder / value)
+    return value
+
+
 def resolve_config(cls, args: argparse.Namespace | None = None, config_path: str | Path | None = None):
     """Defaults <- TOML file <- flags given; returns an instance of cls."""
     values: dict = {}
     path = config_path if config_path is not None else getattr(args, "config", None)
     where = "the command line"
     if path:
-        values.update(load_toml(path))
+        folder = Path(path).parent
+        values.update({k: _from_folder(v, folder) if k.replace("-", "_") in PATH_SETTINGS else v
+                       for k, v in load_toml(path).items()})
         where = f"config file {path}"
     if args is not None:
         names = {f.name for f in dataclasses.fields(cls)}

@@ -148,3 +148,28 @@ def test_valid_render_settings_read_back_exactly(doc):
         else:
             got = getattr(cfg, key)
             assert got == value or (isinstance(value, float) and math.isclose(got, value, rel_tol=0, abs_tol=0))
+
+
+def test_relative_paths_in_a_config_file_are_taken_from_its_folder(tmp_path, monkeypatch):
+    """`out = "seq"` in configs/run.toml means configs/seq, wherever the command runs; a flag stays relative to
+    the current folder and an absolute path stays as it is."""
+    import argparse
+
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    cfg_file = tmp_path / "configs" / "run.toml"
+    cfg_file.write_text('out = "seq"\nscene = "urban"\n[world]\nsize_m = 500.0\n')
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    cfg = resolve_config(RenderConfig, config_path=cfg_file)
+    assert Path(cfg.out) == tmp_path / "configs" / "seq" and cfg.scene == "urban"
+    flag = resolve_config(RenderConfig, argparse.Namespace(config=str(cfg_file), out="mine"))
+    assert flag.out == "mine"
+    cfg_file.write_text(f'out = "{tmp_path / "abs"}"\n')
+    assert resolve_config(RenderConfig, config_path=cfg_file).out == str(tmp_path / "abs")
+    if "TrainConfig" in [c.__name__ for c in CLASSES]:
+        from train.config import TrainConfig
+
+        cfg_file.write_text('data = ["a", "/b"]\ninit = "runs/x/best.pt"\nlr = 0.001\n')
+        train_cfg = resolve_config(TrainConfig, config_path=cfg_file)
+        assert train_cfg.data == [str(tmp_path / "configs" / "a"), "/b"]
+        assert train_cfg.init == str(tmp_path / "configs" / "runs" / "x" / "best.pt") and train_cfg.lr == 0.001
