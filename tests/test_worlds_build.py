@@ -45,14 +45,17 @@ def test_every_field_filled(kind):
     assert spec.kind == kind and spec.seed == 0
     xmin, ymin, xmax, ymax = spec.extent
     assert xmax - xmin >= 400 and ymax - ymin >= 400
-    assert abs(spec.poi[0]) < 60 and abs(spec.poi[1]) < 60
+    assert abs(spec.poi[0]) <= 100 and abs(spec.poi[1]) <= 100        # near the middle: orbits fit around it
+    assert spec.poi_kind in ("farmstead", "building", "landmark", "tree_group", "crossing", "point")
     assert spec.heights.cell_m <= 2.0
     assert spec.heights.heights.shape == (int((ymax - ymin) / spec.heights.cell_m), int((xmax - xmin) / spec.heights.cell_m))
     assert {o.material for o in spec.objects} <= set(spec.materials)
     assert len({o.name for o in spec.objects}) == len(spec.objects)
     assert spec.flight_paths and all(p.ndim == 2 and p.shape[1] == 2 and len(p) >= 2 for p in spec.flight_paths)
     assert spec.settings == WorldConfig().__dict__
-    assert spec.triangle_count() <= 400_000
+    assert spec.triangle_count() <= 1_500_000
+    for name, m in spec.materials.items():
+        assert not m.blend_with or m.blend_with in spec.materials, name
 
 
 def test_poi_lies_on_the_ground():
@@ -74,7 +77,8 @@ def _categories(spec) -> dict[str, int]:
 def test_rural_content():
     for seed in (0, 1):
         cats = _categories(world("rural", seed))
-        for needed in ("field", "tree", "hedge", "building", "roof", "road", "marking", "track", "water", "prop"):
+        for needed in ("field", "tree", "hedge", "building", "roof", "road", "marking", "track", "water", "gutter",
+                       "horizon"):
             assert cats.get(needed, 0) > 0, f"rural seed {seed} has no {needed}"
         assert cats["tree"] > 2000            # woods, lines, copses: thousands of triangles
     spec = world("rural", 0)
@@ -83,6 +87,21 @@ def test_rural_content():
     assert len({spec.materials[o.material].pattern for o in fields}) >= 2     # striped crops and meadows
     kinds = {o.name.split("_")[1] for o in spec.objects if o.category == "tree" and not o.name.endswith("trunks")}
     assert len(kinds) >= 3
+    assert any(o.weights is not None and o.weights.std() > 0.05 for o in fields)     # variation within fields
+
+
+def test_points_of_interest_are_objects():
+    """Over a few seeds the point of interest lands on different kinds of object, and an object stands
+    near it (the height grid rises within 30 m of it)."""
+    kinds = set()
+    for kind in KINDS:
+        for seed in range(4):
+            spec = world(kind, seed) if seed < 2 else build_world(kind, seed)
+            kinds.add(spec.poi_kind)
+            if spec.poi_kind not in ("crossing", "point"):
+                raised = spec.heights.max_height_near(np.array([spec.poi[:2]]), 30.0)[0]
+                assert raised > spec.poi[2] + 2.0, (kind, seed, spec.poi_kind)
+    assert len(kinds) >= 3, kinds
 
 
 def _ground_height(spec, xy):

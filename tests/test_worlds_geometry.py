@@ -23,26 +23,39 @@ def _cells(spec, xy):
     return h.heights[r, c]
 
 
+def _inside(spec, xy):
+    xmin, ymin, xmax, ymax = spec.extent
+    return (xy[:, 0] >= xmin) & (xy[:, 0] < xmax) & (xy[:, 1] >= ymin) & (xy[:, 1] < ymax)
+
+
 @pytest.mark.parametrize("seed", (0, 1))
 @pytest.mark.parametrize("kind", KINDS)
 def test_height_grid_is_conservative(kind, seed):
+    """Every vertex and random points in random faces, within the extent (the horizon lies outside it)."""
     spec = world(kind, seed)
     rng = np.random.default_rng(1)
     for obj in spec.objects:
-        # every vertex, and random points inside random faces
-        assert np.all(obj.vertices[:, 2] <= _cells(spec, obj.vertices[:, :2]) + 1e-6), obj.name
+        inside = _inside(spec, obj.vertices)
+        assert np.all(obj.vertices[inside, 2] <= _cells(spec, obj.vertices[inside, :2]) + 1e-6), obj.name
         f = rng.integers(0, len(obj.faces), 2000)
         w = rng.dirichlet([1, 1, 1], len(f))
         pts = np.einsum("mk,mkc->mc", w, obj.vertices[obj.faces[f]])
+        pts = pts[_inside(spec, pts)]
         assert np.all(pts[:, 2] <= _cells(spec, pts[:, :2]) + 1e-6), obj.name
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_height_grid_is_tight(kind):
-    """Conservative but not absurd: over the ground, the grid is close to the terrain almost everywhere."""
+    """Conservative but not absurd: at random points the grid is close to the highest surface there (a
+    ray cast straight down), almost everywhere."""
     spec = world(kind, 0)
-    ground = np.concatenate([o.vertices for o in ground_objects(spec)])
-    excess = _cells(spec, ground[:, :2]) - ground[:, 2]
+    rng = np.random.default_rng(2)
+    xy = rng.uniform(spec.extent[:2], spec.extent[2:], (4000, 2))
+    mesh = spec.merged_mesh()
+    loc, idx, _ = mesh.ray.intersects_location(np.c_[xy, np.full(len(xy), 1000.0)], np.tile([0, 0, -1.0], (len(xy), 1)),
+                                               multiple_hits=False)
+    excess = _cells(spec, xy[idx]) - loc[:, 2]
+    assert excess.min() > -1e-6
     assert np.median(excess) < 0.5
 
 
@@ -76,6 +89,8 @@ def test_uvs_are_in_tiles(kind):
         tile = spec.materials[obj.material].tile_m
         area = face_areas(obj)
         ok = area > 0.05
+        if not ok.any():              # wires, small bushes: nothing big enough to measure
+            continue
         ratio = uv_areas(obj)[ok] * tile ** 2 / area[ok]
         assert np.all((ratio > 0.3) & (ratio < 1.02)), (obj.name, ratio.min(), ratio.max())
         assert np.median(ratio) > 0.9, obj.name

@@ -32,5 +32,5 @@ class Assembler:
             part = concat_parts(parts)
             if not np.all(np.isfinite(part.vertices)) or not np.all(np.isfinite(part.uvs)):
                 raise ValueError(f"object {key!r} has non-finite coordinates")
-            out.append(MeshObject(key, category, material, part.vertices, part.faces, part.uvs))
+            out.append(MeshObject(key, category, material, part.vertices, part.faces, part.uvs, part.weights))
         return out

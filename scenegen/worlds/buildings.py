@@ -93,7 +93,7 @@ def _oriented(tri: np.ndarray, outward: np.ndarray) -> np.ndarray:
     return tri
 
 
-def _local_to_world(local: np.ndarray, centre_xy, yaw: float) -> np.ndarray:
+def local_to_world(local: np.ndarray, centre_xy, yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     out = local.copy()
     out[..., 0] = c * local[..., 0] - s * local[..., 1] + centre_xy[0]
@@ -135,15 +135,15 @@ def pitched_roof(kind: str, centre_xy, yaw: float, length: float, width: float, 
                       [[-L, -W, z_eave], [L, -W, z_eave + rise], [-L, -W, z_eave + rise]]]
     else:
         raise ValueError(f"unknown roof kind {kind!r}")
-    roof = _local_to_world(np.array(tris, dtype=np.float64), centre_xy, yaw)
+    roof = local_to_world(np.array(tris, dtype=np.float64), centre_xy, yaw)
     roof = _oriented(roof, np.tile([0.0, 0.0, 1.0], (len(roof), 1)))
     roof_part = faceted(roof.reshape(-1, 3), np.arange(len(roof) * 3).reshape(-1, 3), roof_tile_m)
     if not wall_tris:
         return roof_part, Part.empty()
     wt = np.array(wall_tris, dtype=np.float64)
     outward_local = wt.mean(axis=1) * np.array([1.0, 1.0, 0.0])     # from the centre axis outwards
-    wt = _local_to_world(wt, centre_xy, yaw)
-    outward = _local_to_world(outward_local, (0.0, 0.0), yaw)
+    wt = local_to_world(wt, centre_xy, yaw)
+    outward = local_to_world(outward_local, (0.0, 0.0), yaw)
     wt = _oriented(wt, outward)
     wall_part = faceted(wt.reshape(-1, 3), np.arange(len(wt) * 3).reshape(-1, 3), wall_tile_m, v_origin)
     return roof_part, wall_part

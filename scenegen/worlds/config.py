@@ -33,7 +33,7 @@ class WorldConfig:
     field_size_m: list[float] = _range(45.0, 150.0)
     farmsteads: list[int] = _range(1, 3)
     ponds: list[int] = _range(1, 3)
-    woodland_fraction: list[float] = _range(0.05, 0.2)   # share of fields that are woods
+    woodland_fraction: list[float] = _range(0.08, 0.3)   # share of fields that are woods
     copses: list[int] = _range(4, 10)                    # small clusters of trees on meadows
     single_trees: list[int] = _range(20, 60)
 

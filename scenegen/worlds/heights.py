@@ -1,8 +1,14 @@
-"""The HeightGrid: highest surface per cell over every mesh, conservative (never below the geometry)."""
+"""The HeightGrid: highest surface per cell over every mesh, conservative (never below the geometry).
+
+Large triangles (terrain, walls, roofs) are rasterised over the cells their bounding boxes touch; objects
+made only of triangles no wider than a cell (leaves, hedges, clutter: most of a world's triangles) raise
+the cells of their vertices, dilated by one cell, which covers every cell such a triangle can touch.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import maximum_filter
 
 from scenegen.spec import HeightGrid, MeshObject
 
@@ -27,23 +33,63 @@ def subdivide(tri: np.ndarray, k: int) -> np.ndarray:
     return sub.reshape(-1, 3, 3)
 
 
+def _corner_bounds(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-triangle (M, 3) minimum and maximum of the three corners (element-wise: much faster than a
+    reduction over the short corner axis)."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    return np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+
+
 def rasterize_max(grid: np.ndarray, x0: float, y0: float, cell: float, tri: np.ndarray) -> None:
     """Raise grid (rows, cols) in place to the highest z of each triangle (M, 3, 3) over every cell its
     bounding box touches. Triangles wider than two cells are subdivided first, so the boxes stay tight
-    (at most 3 x 3 cells each)."""
-    rows, cols = grid.shape
+    (at most 3 x 3 cells each); vertical ones (walls), whose footprint is a segment, are cut along that
+    segment only, each piece raised to the triangle's top."""
     if len(tri) == 0:
         return
-    extent = (tri[:, :, :2].max(axis=1) - tri[:, :, :2].min(axis=1)).max(axis=1)
+    lo, hi = _corner_bounds(tri)
+    extent = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
     k_needed = np.maximum(np.ceil(extent / (2.0 * cell)).astype(np.int64), 1)
-    chunks = [tri[k_needed == 1]]
-    for k in np.unique(k_needed[k_needed > 1]):
-        chunks.append(subdivide(tri[k_needed == k], int(k)))
-    tri = np.concatenate(chunks)
+    big = k_needed > 1
+    if not big.any():
+        _raise_boxes(grid, x0, y0, cell, lo[:, :2], hi[:, :2], hi[:, 2])
+        return
+    small = ~big
+    _raise_boxes(grid, x0, y0, cell, lo[small, :2], hi[small, :2], hi[small, 2])
+    tri, lo, hi, k_needed = tri[big], lo[big], hi[big], k_needed[big]
+    normal_z = np.abs(np.cross(tri[:, 1, :2] - tri[:, 0, :2], tri[:, 2, :2] - tri[:, 0, :2]))
+    vertical = normal_z <= 1e-9 * np.maximum(extent[big], 1.0) ** 2
+    if vertical.any():
+        # the footprint runs between the corners farthest apart in the plane
+        t = tri[vertical][:, :, :2]
+        pairs = np.stack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]], axis=1)          # (V, 3, 2, 2)
+        length = np.linalg.norm(pairs[:, :, 1] - pairs[:, :, 0], axis=-1)
+        ends = pairs[np.arange(len(t)), np.argmax(length, axis=1)]                  # (V, 2, 2)
+        pieces = np.maximum(np.ceil(length.max(axis=1) / cell).astype(np.int64), 1)
+        top = hi[vertical, 2]
+        for k in np.unique(pieces):
+            sel = pieces == k
+            f = np.linspace(0.0, 1.0, int(k) + 1)
+            pts = ends[sel, 0, None, :] + f[None, :, None] * (ends[sel, 1] - ends[sel, 0])[:, None, :]
+            a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
+            _raise_boxes(grid, x0, y0, cell, np.minimum(a, b), np.maximum(a, b), np.repeat(top[sel], int(k)))
+    tri, k_needed = tri[~vertical], k_needed[~vertical]
+    for k in np.unique(k_needed):
+        sub = subdivide(tri[k_needed == k], int(k))
+        sub_lo, sub_hi = _corner_bounds(sub)
+        _raise_boxes(grid, x0, y0, cell, sub_lo[:, :2], sub_hi[:, :2], sub_hi[:, 2])
+
+
+def _raise_boxes(grid: np.ndarray, x0: float, y0: float, cell: float, lo: np.ndarray, hi: np.ndarray,
+                 zmax: np.ndarray) -> None:
+    """Raise every cell that the boxes lo (M, 2) .. hi (M, 2) touch to their zmax (M,) (boxes of at most
+    3 x 3 cells)."""
+    if len(lo) == 0:
+        return
+    rows, cols = grid.shape
     # widen by a micrometre: a face lying on a cell boundary belongs to the cells on both sides
-    lo = tri[:, :, :2].min(axis=1) - 1e-6
-    hi = tri[:, :, :2].max(axis=1) + 1e-6
-    zmax = tri[:, :, 2].max(axis=1)
+    lo = lo - 1e-6
+    hi = hi + 1e-6
     c0 = np.clip(np.floor((lo[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
     c1 = np.clip(np.floor((hi[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
     r0 = np.clip(np.floor((lo[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
@@ -58,6 +104,14 @@ def rasterize_max(grid: np.ndarray, x0: float, y0: float, cell: float, tri: np.n
             np.maximum.at(flat, (r0[ok] + dr) * cols + (c0[ok] + dc), zmax[ok])
 
 
+def _raise_at_vertices(grid: np.ndarray, x0: float, y0: float, cell: float, vertices: np.ndarray) -> None:
+    """Raise each cell (clamped to the grid) to the highest vertex in it."""
+    rows, cols = grid.shape
+    c = np.clip(np.floor((vertices[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
+    r = np.clip(np.floor((vertices[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
+    np.maximum.at(grid.reshape(-1), r * cols + c, vertices[:, 2])
+
+
 def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, float], cell_m: float) -> HeightGrid:
     """Max surface height per cell of ``cell_m`` over the extent, from every object's triangles."""
     xmin, ymin, xmax, ymax = extent
@@ -65,8 +119,25 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
     rows = int(np.ceil((ymax - ymin) / cell_m))
     lowest = min(float(o.vertices[:, 2].min()) for o in objects if len(o.vertices))
     grid = np.full((rows, cols), lowest)
-    tri = np.concatenate([o.vertices[o.faces] for o in objects if len(o.faces)])
-    rasterize_max(grid, xmin, ymin, cell_m, tri)
+    points = np.full((rows, cols), lowest)
+    large = []
+    for o in objects:
+        if not len(o.faces):
+            continue
+        faceted = len(o.vertices) == 3 * len(o.faces) and np.array_equal(o.faces.reshape(-1), np.arange(len(o.vertices)))
+        tri = o.vertices.reshape(-1, 3, 3) if faceted else o.vertices[o.faces]
+        lo, hi = _corner_bounds(tri)
+        # what lies wholly outside the extent (the horizon ring) must not raise the border cells
+        inside = (hi[:, 0] > xmin) & (lo[:, 0] < xmax) & (hi[:, 1] > ymin) & (lo[:, 1] < ymax)
+        small = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]) <= cell_m
+        if inside.all() and small.all():
+            _raise_at_vertices(points, xmin, ymin, cell_m, o.vertices)
+        else:
+            large.append(tri[inside])
+    # a triangle no wider than a cell touches only cells next to the cells of its corners
+    grid = np.maximum(grid, maximum_filter(points, size=3, mode="nearest"))
+    if large:
+        rasterize_max(grid, xmin, ymin, cell_m, np.concatenate(large))
     # float32 storage: round up so the stored value is never below the float64 geometry
     stored = grid.astype(np.float32)
     stored = np.where(stored < grid, np.nextafter(stored, np.float32(np.inf)), stored).astype(np.float32)

@@ -23,7 +23,7 @@ class MaterialLibrary:
         self.materials: dict[str, Material] = {}
         self._variants: dict[str, list[str]] = {}
 
-    def _make(self, name: str, kind: MaterialKind, base_srgb, secondary_srgb) -> Material:
+    def _make(self, name: str, kind: MaterialKind, base_srgb, secondary_srgb, blend_with: str = "") -> Material:
         base = np.array(srgb_to_linear(base_srgb))
         secondary = np.array(srgb_to_linear(secondary_srgb))
         roughness = kind.roughness
@@ -35,7 +35,7 @@ class MaterialLibrary:
         material = Material(name=name, pattern=kind.pattern, base_color=_clip_colour(base),
                             secondary_color=_clip_colour(secondary), tile_m=kind.tile_m,
                             roughness=float(max(roughness, 0.03)), metallic=kind.metallic,
-                            params=dict(kind.params), seed=int(self.rng.integers(0, 2**31 - 1)))
+                            params=dict(kind.params), seed=int(self.rng.integers(0, 2**31 - 1)), blend_with=blend_with)
         self.materials[name] = material
         return material
 
@@ -43,10 +43,12 @@ class MaterialLibrary:
         """Names of ``count`` tinted variants of a kind (created on first use; later calls reuse them).
 
         tile_range: draw each variant's tile size from this range (facades: the storey height varies).
+        A kind with a partner kind blends into the partner's variants (variant k into partner k mod n).
         """
         if kind_name in self._variants:
             return self._variants[kind_name]
         kind = KINDS[kind_name]
+        partners = self.variants(kind.partner, count) if kind.partner else []
         names = []
         for k in range(count):
             # brightness and hue jitter, the same factor for both colours so the pattern keeps its contrast
@@ -58,7 +60,8 @@ class MaterialLibrary:
             secondary = np.clip(np.array(kind.secondary_srgb) * factor, 0.0, 1.0)
             name = f"{kind_name}_{k}"
             tile = kind.tile_m if tile_range is None else float(self.rng.uniform(*tile_range))
-            self._make(name, dataclasses.replace(kind, tile_m=tile), base, secondary)
+            self._make(name, dataclasses.replace(kind, tile_m=tile), base, secondary,
+                       partners[k % len(partners)] if partners else "")
             names.append(name)
         self._variants[kind_name] = names
         return names

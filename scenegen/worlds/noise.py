@@ -46,6 +46,31 @@ def fbm(rng: np.random.Generator, u: np.ndarray, v: np.ndarray, cells: int, octa
     return total / norm
 
 
+class NoiseField:
+    """Fractal value noise over the plane in metres, drawn once and evaluated anywhere (fbm draws its
+    lattices per call, so it cannot be sampled again at other points). Periodic with period_m.
+
+    wavelength_m: the first octave's cell size; each octave halves it. Values in [0, 1].
+    """
+
+    def __init__(self, rng: np.random.Generator, period_m: float, wavelength_m: float, octaves: int = 4,
+                 persistence: float = 0.5):
+        self.period_m = float(period_m)
+        cells = max(int(round(period_m / wavelength_m)), 1)
+        self._lattices = [rng.random((cells * 2 ** k, cells * 2 ** k)) for k in range(octaves)]
+        self._amplitudes = persistence ** np.arange(octaves)
+
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        """Noise at points (..., 2) in metres -> (...)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        u, v = xy[..., 0] / self.period_m, xy[..., 1] / self.period_m
+        total = np.zeros(u.shape)
+        for lattice, amplitude in zip(self._lattices, self._amplitudes):
+            n = lattice.shape[0]
+            total += amplitude * value_noise(lattice, u * n, v * n)
+        return total / self._amplitudes.sum()
+
+
 def worley(rng: np.random.Generator, res: int, cells: int) -> tuple[np.ndarray, np.ndarray]:
     """Periodic cellular noise on a (res, res) image of the unit square with cells x cells feature points.
 

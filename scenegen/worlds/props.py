@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenegen.worlds.shapes import Part, beams, boxes, concat_parts, grid_surface, polyline_frames, prisms
+from scenegen.worlds.shapes import Part, beams, boxes, concat_parts, grid_surface, polyline_frames, prisms, tubes
 from scenegen.worlds.terrain import Terrain
 
 
@@ -91,6 +91,50 @@ def boxy_vehicle(terrain: Terrain, xy, yaw, dims: dict[str, float], tile_m: floa
     cabin = boxes(np.c_[cabin_xy, g + dims["body_height"]],
                   np.tile([dims["cabin_length"], dims["width"] * 0.86, dims["cabin_height"]], (n, 1)), yaw, tile_m)
     return body, cabin
+
+
+def wheels(terrain: Terrain, xy, yaw, axles: list[tuple[float, float, float]], track: float, tile_m: float) -> Part:
+    """Wheels of vehicles at xy (N, 2) heading yaw (N,): per axle (offset along the heading, radius, tyre
+    width), a cylinder on each side ``track`` apart, resting on the ground."""
+    xy = np.atleast_2d(xy)
+    yaw = np.broadcast_to(np.asarray(yaw, dtype=np.float64), (len(xy),))
+    ahead = np.stack([np.cos(yaw), np.sin(yaw)], axis=1)
+    side = np.stack([-ahead[:, 1], ahead[:, 0]], axis=1)
+    parts = []
+    for offset, radius, width in axles:
+        for sgn in (-1.0, 1.0):
+            centre = xy + offset * ahead + sgn * track / 2 * side
+            z = terrain.height_at(centre) + radius - 0.04
+            inner = np.c_[centre - sgn * width / 2 * side, z]
+            outer = np.c_[centre + sgn * width / 2 * side, z]
+            parts.append(tubes(inner, outer, radius, radius, 10, tile_m))
+    return concat_parts(parts)
+
+
+def farm_machine(terrain: Terrain, kind: str, xy, yaw: float, tile_m: float, tyre_tile_m: float) -> tuple[Part, Part, Part]:
+    """A tractor, trailer or combine harvester: (painted body, glass, tyres); tile sizes of paint and tyres."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(1, 2)
+    ahead = np.array([np.cos(yaw), np.sin(yaw)])
+    g = float(terrain.height_at(xy)[0])
+    if kind == "tractor":
+        hood = boxes(np.c_[xy + 0.9 * ahead, g + 0.7], [[2.2, 1.1, 1.0]], yaw, tile_m)
+        cabin = boxes(np.c_[xy - 0.7 * ahead, g + 1.0], [[1.6, 1.5, 1.9]], yaw, tile_m)
+        body = concat_parts([hood, boxes(np.c_[xy - 0.7 * ahead, g + 0.6], [[1.8, 1.6, 0.45]], yaw, tile_m)])
+        tyres = wheels(terrain, xy, yaw, [(1.4, 0.5, 0.4), (-0.9, 0.8, 0.55)], 1.9, tyre_tile_m)
+        return body, cabin, tyres
+    if kind == "trailer":
+        bed = boxes(np.c_[xy, g + 0.9], [[6.0, 2.4, 1.2]], yaw, tile_m)
+        draw = beams(np.c_[xy + 3.0 * ahead, g + 0.8], np.c_[xy + 4.2 * ahead, g + 0.7], 0.15, 0.15, tile_m)
+        return concat_parts([bed, draw]), Part.empty(), wheels(terrain, xy, yaw, [(-0.5, 0.55, 0.45), (0.7, 0.55, 0.45)],
+                                                               2.2, tyre_tile_m)
+    if kind == "combine":
+        body = boxes(np.c_[xy, g + 1.2], [[7.5, 3.2, 2.6]], yaw, tile_m)
+        header = boxes(np.c_[xy + 4.6 * ahead, g + 0.3], [[1.8, 7.5, 1.0]], yaw, tile_m)
+        tank = boxes(np.c_[xy - 0.6 * ahead, g + 3.8], [[3.0, 2.8, 0.9]], yaw, tile_m)
+        cabin = boxes(np.c_[xy + 2.6 * ahead, g + 3.0], [[1.6, 2.0, 1.3]], yaw, tile_m)
+        tyres = wheels(terrain, xy, yaw, [(2.0, 0.85, 0.7), (-2.6, 0.6, 0.5)], 3.0, tyre_tile_m)
+        return concat_parts([body, header, tank]), cabin, tyres
+    raise ValueError(f"unknown farm machine {kind!r}")
 
 
 CAR = {"length": 4.3, "width": 1.8, "body_height": 0.85, "cabin_length": 2.2, "cabin_height": 0.6, "cabin_shift": -0.2}

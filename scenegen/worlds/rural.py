@@ -1,4 +1,5 @@
-"""The rural world: rolling hills, patchwork fields, hedges, tree lines, woods, farmsteads, road, tracks, ponds."""
+"""The rural world: rolling hills, patchwork fields with their crops, hedgerows, tree lines and walls, woods,
+farmsteads, a road with a power line, worn farm tracks, a footpath, ponds and the land to the horizon."""
 
 from __future__ import annotations
 
@@ -8,24 +9,35 @@ from shapely.geometry import LineString, Point, Polygon, box
 
 from scenegen.spec import SceneSpec
 from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.buildings import flat_surface, pitched_building, to_world
+from scenegen.worlds.buildings import flat_surface
 from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.environment import draw_environment
+from scenegen.worlds.farmstead import FarmPlan, build_farmstead, plan_farmstead
+from scenegen.worlds.fields import add_field, choose_crop
+from scenegen.worlds.ground import GroundVariation, wandering_path, worn_strip
+from scenegen.worlds.horizon import add_horizon
+from scenegen.worlds.infrastructure import power_line
 from scenegen.worlds.layout import jittered_grid, outside, partition, snap
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.props import TRACTOR, boxy_vehicle, dashes, draped_strip, fence, round_bales, straight_strips
+from scenegen.worlds.poi import Candidate, choose_poi
+from scenegen.worlds.props import CAR, boxy_vehicle, dashes, draped_strip, farm_machine, round_bales, straight_strips
 from scenegen.worlds.seeding import child_rngs
-from scenegen.worlds.shapes import cones, prisms
 from scenegen.worlds.terrain import Terrain, carve_pond, make_terrain
-from scenegen.worlds.vegetation import add_hedge, add_trees
+from scenegen.worlds.vegetation import add_trees
+from scenegen.worlds.woods import EDGE_KINDS, EDGE_WEIGHTS, INTERIOR_DETAIL, copse, field_edge, join, trees as tree_group, woodlot
 from scenegen.worlds.world import finish_world
 
-CROPS = ("wheat", "ploughed", "green_crop", "rapeseed", "stubble", "meadow", "grass")
-CROP_WEIGHTS = np.array([3, 2, 3, 1, 2, 3, 2], dtype=np.float64)
 ROAD_WIDTH_M = 6.0
 TRACK_WIDTH_M = 3.0
+PATH_WIDTH_M = 1.8
 ROAD_LIFT_M = 0.08
 TRACK_LIFT_M = 0.06
+POI_REACH_M = 100.0
+LOD_DISTANCE_M = 220.0          # trees farther than this from the point of interest get fewer leaf clusters
+GRASSLAND = ("meadow", "grass", "hay_meadow")
+# blend weights across a farm track, right edge to left edge: grass on the verges and on the middle strip
+TRACK_PROFILE = np.array([1.0, 0.55, 0.1, 0.0, 0.75, 0.0, 0.1, 0.55, 1.0])
+PATH_PROFILE = np.array([1.0, 0.35, 0.0, 0.0, 0.35, 1.0])
 
 
 def road_path(rng: np.random.Generator, half: float) -> np.ndarray:
@@ -45,19 +57,22 @@ def road_path(rng: np.random.Generator, half: float) -> np.ndarray:
 
 def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     r = child_rngs(rng, ("environment", "materials", "terrain", "road", "farms", "ponds", "fields", "lines",
-                         "woods", "trees", "props", "poi"))
+                         "woods", "trees", "props", "poi", "ground", "power", "horizon", "paths"))
     sun, sky, weather = draw_environment(r["environment"], cfg)
     lib = MaterialLibrary(r["materials"], weather)
     half = cfg.size_m / 2.0
     spacing = cfg.rural_grid_m
     relief = float(r["terrain"].uniform(*cfg.rural_relief_m))
     terrain = make_terrain(r["terrain"], cfg.size_m, spacing, relief)
+    variation = GroundVariation(r["ground"], cfg.size_m)
     asm = Assembler()
+    candidates: list[Candidate] = []
 
     # ---- road and farm yards (2-D first: the ponds must avoid them, and carve before anything is draped)
     road = road_path(r["road"], half)
     road_line = LineString(road)
     yards = _yards(r["farms"], cfg, road_line, half, terrain)
+    plans = [plan_farmstead(r["farms"], y) for y in yards]
     blocked = [road_line.buffer(ROAD_WIDTH_M), *[y.buffer(4.0) for y in yards]]
 
     ponds = []
@@ -75,8 +90,9 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         blocked.append(outline.buffer(4.0))
         water = lib.pick("water", r["ponds"], 2)
         asm.add("water", water, flat_surface(outline, level, lib.get(water).tile_m))
+        candidates.append(Candidate("landmark", tuple(centre), "pond"))
 
-    # ---- fields: a rectangle partition on the grid lines; each field its own object with its own rows
+    # ---- fields: a rectangle partition on the grid lines; farm tracks on the longest splits
     pieces, splits = partition(r["fields"], (-half, -half, half, half), cfg.field_size_m, -half, spacing)
     splits.sort(key=lambda s: (s.depth, s.a, s.b))
     n_tracks = min(len(splits), int(r["fields"].integers(2, 5)))
@@ -88,129 +104,146 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         access = LineString([nearest, c]).difference(yard)
         if access.geom_type == "LineString" and access.length > 5:
             tracks.append(np.asarray(access.coords))
-    track_union = shapely.unary_union([LineString(t).buffer(TRACK_WIDTH_M) for t in tracks])
-    blocked.append(track_union)
-    blocked_all = shapely.unary_union(blocked)
-    shapely.prepare(blocked_all)
+    blocked.append(shapely.unary_union([LineString(t).buffer(TRACK_WIDTH_M) for t in tracks]))
 
     qx, qy = terrain.quad_centres()
-    woodland_share = float(r["woods"].uniform(*cfg.woodland_fraction))
-    free = [i for i, p in enumerate(pieces) if not any(box(*p).intersects(y) for y in yards)]
-    n_woods = min(len(free), max(1, int(round(woodland_share * len(pieces)))))
-    wooded = set(int(i) for i in r["woods"].choice(free, size=n_woods, replace=False)) if free else set()
-    wood_fields = []
-    for i, (x0, y0, x1, y1) in enumerate(pieces):
-        mask = (qx >= x0) & (qx < x1) & (qy >= y0) & (qy < y1)
-        if i in wooded:
-            wood_fields.append((x0, y0, x1, y1))
-            material, category = lib.pick("forest_floor", r["fields"], 2), "ground"
-            angle = 0.0
-        else:
-            crop = CROPS[int(r["fields"].choice(len(CROPS), p=CROP_WEIGHTS / CROP_WEIGHTS.sum()))]
-            material, category = lib.pick(crop, r["fields"]), "field"
-            aligned = r["fields"].random() < 0.75
-            angle = (r["fields"].integers(0, 2) * np.pi / 2 + r["fields"].normal(0, 0.05)) if aligned \
-                else r["fields"].uniform(0, np.pi)
-        for yard in yards:
-            ybx0, yby0, ybx1, yby1 = yard.bounds
-            mask &= ~((qx >= ybx0) & (qx < ybx1) & (qy >= yby0) & (qy < yby1))
-        asm.add(category, material, terrain.piece(mask, lib.get(material).tile_m, float(angle)), name=f"field_{i:03d}")
-    gravel = lib.pick("gravel", r["fields"], 2)
     yard_mask = np.zeros(terrain.quads_shape, dtype=bool)
     for yard in yards:
         ybx0, yby0, ybx1, yby1 = yard.bounds
         yard_mask |= (qx >= ybx0) & (qx < ybx1) & (qy >= yby0) & (qy < yby1)
-    asm.add("ground", gravel, terrain.piece(yard_mask, lib.get(gravel).tile_m), name="ground_yards")
+    woodland_share = float(r["woods"].uniform(*cfg.woodland_fraction))
+    free = [i for i, p in enumerate(pieces) if not any(box(*p).intersects(y) for y in yards)]
+    n_woods = min(len(free), max(1, int(round(woodland_share * len(pieces)))))
+    wooded = set(int(i) for i in r["woods"].choice(free, size=n_woods, replace=False)) if free else set()
+    crops: dict[int, str] = {}
+    trees = []
+    for i, rect in enumerate(pieces):
+        x0, y0, x1, y1 = rect
+        mask = (qx >= x0) & (qx < x1) & (qy >= y0) & (qy < y1) & ~yard_mask
+        if i in wooded:
+            floor = lib.pick("forest_floor", r["fields"], 2)
+            piece = terrain.piece(mask, lib.get(floor).tile_m)
+            piece = piece.with_weights(variation.weights(r["fields"], piece.vertices[:, :2], 0.4))
+            asm.add("ground", floor, piece, name=f"field_{i:03d}")
+            trees.append(woodlot(r["woods"], rect))
+            centre = ((x0 + x1) / 2, (y0 + y1) / 2)
+            candidates.append(Candidate("tree_group", centre, "woodlot"))
+            continue
+        crops[i] = choose_crop(r["fields"])
+        add_field(asm, lib, r["fields"], terrain, variation, i, rect, mask, crops[i])
 
-    # ---- road, markings, tracks (draped)
+    # ---- the farm yards' ground: lawn in the garden, sand in the paddock, gravel elsewhere
+    _yard_ground(asm, lib, r["farms"], terrain, variation, plans, qx, qy, yard_mask)
+
+    # ---- road (patched), markings, a few cars; worn tracks; a footpath across a grassland field
     asphalt = lib.pick("asphalt", r["road"], 1)
-    asm.add("road", asphalt, draped_strip(terrain, road, ROAD_WIDTH_M, ROAD_LIFT_M, lib.get(asphalt).tile_m))
+    road_part = draped_strip(terrain, road, ROAD_WIDTH_M, ROAD_LIFT_M, lib.get(asphalt).tile_m)
+    road_part = road_part.with_weights(variation.weights(r["road"], road_part.vertices[:, :2], 0.1, mottle=0.0))
+    asm.add("road", asphalt, road_part)
     paint = lib.pick("marking", r["road"], 1)
     a, b = dashes(road, 3.0, 6.0)
     asm.add("marking", paint, straight_strips(terrain, a, b, 0.15, ROAD_LIFT_M + 0.02, lib.get(paint).tile_m))
+    _road_cars(asm, lib, r["road"], terrain, road_line)
     dirt = lib.pick("dirt_track", r["road"], 2)
     for t in tracks:
-        asm.add("track", dirt, draped_strip(terrain, t, TRACK_WIDTH_M, TRACK_LIFT_M, lib.get(dirt).tile_m))
+        asm.add("track", dirt, worn_strip(terrain, r["paths"], t, TRACK_WIDTH_M, TRACK_LIFT_M, lib.get(dirt).tile_m,
+                                          TRACK_PROFILE))
+    grass_fields = [i for i, c in crops.items() if c in GRASSLAND]
+    if grass_fields and r["paths"].random() < 0.6:
+        rect = pieces[grass_fields[int(r["paths"].integers(len(grass_fields)))]]
+        path = wandering_path(r["paths"], rect, 3.0, bends=int(r["paths"].integers(2, 5)))
+        gravel = lib.pick("gravel", r["paths"], 2)
+        asm.add("path", gravel, worn_strip(terrain, r["paths"], path, PATH_WIDTH_M, TRACK_LIFT_M, lib.get(gravel).tile_m,
+                                           PATH_PROFILE, ragged_m=0.2))
+        blocked.append(LineString(path).buffer(2.0))
+    blocked_all = shapely.unary_union(blocked)
+    shapely.prepare(blocked_all)
 
     # ---- farmsteads
-    for yard in yards:
-        _farmstead(asm, lib, r["farms"], terrain, yard)
+    for plan in plans:
+        build_farmstead(asm, lib, r["farms"], terrain, plan)
+        candidates.append(Candidate("farmstead", tuple(plan.centre), "yard"))
+        for item in plan.items:
+            if item.kind in ("house", "barn"):
+                candidates.append(Candidate("building", tuple(item.centre), item.kind))
+            elif item.kind == "silo":
+                candidates.append(Candidate("landmark", tuple(item.centre), "silo"))
 
-    # ---- hedges, tree lines and fences on the other field boundaries
+    # ---- field boundaries: hedgerows, tree lines, fences, walls
     rl = r["lines"]
-    line_trees, line_kinds = [], []
     for s in other_splits:
-        u = rl.random()
-        if u > 0.8:
-            continue
+        kind = EDGE_KINDS[int(rl.choice(len(EDGE_KINDS), p=EDGE_WEIGHTS))]
         line = LineString([s.a, s.b]).difference(blocked_all)
         for piece in getattr(line, "geoms", [line]):
             if piece.is_empty or piece.length < 12.0 or piece.geom_type != "LineString":
                 continue
-            pts = np.asarray(piece.coords)
-            if u < 0.4:
-                add_hedge(asm, lib, rl, terrain, pts, rl.uniform(1.2, 2.5), rl.uniform(1.4, 3.0))
-            elif u < 0.7:
-                step = rl.uniform(6.0, 10.0)
-                n = int(piece.length // step)
-                at = [np.asarray(piece.interpolate((k + 0.5) * step).coords[0]) for k in range(n)]
-                kind = str(rl.choice(["oak", "poplar", "birch", "oak"]))
-                line_trees += at
-                line_kinds += [kind] * len(at)
-            else:
-                wood = lib.pick("wood", rl, 2)
-                asm.add("fence", wood, fence(terrain, pts, 3.0, 1.2, lib.get(wood).tile_m))
+            trees.append(field_edge(asm, lib, rl, terrain, piece, kind))
 
-    # ---- woods, copses and single trees
+    # ---- copses and lone trees on grassland, one old landmark tree near the middle
     rt = r["trees"]
-    tree_xy, tree_kinds, tree_size = [np.asarray(line_trees).reshape(-1, 2)], list(line_kinds), [rt.uniform(0.9, 1.3, len(line_kinds))]
-    for bounds in wood_fields:
-        pts = jittered_grid(rt, bounds, rt.uniform(5.0, 7.0))
-        pts = pts[rt.random(len(pts)) < 0.9]
-        mix = ["oak", "birch", "conifer"] if rt.random() < 0.6 else ["conifer"]
-        tree_xy.append(pts)
-        tree_kinds += [str(k) for k in rt.choice(mix, len(pts))]
-        tree_size.append(rt.uniform(0.8, 1.3, len(pts)))
     for _ in range(int(rt.integers(cfg.copses[0], cfg.copses[1] + 1))):
         centre = rt.uniform(-half + 20, half - 20, 2)
-        count = int(rt.integers(5, 20))
-        pts = centre + rt.normal(0, rt.uniform(5, 12), (count, 2))
-        tree_xy.append(pts)
-        tree_kinds += [str(k) for k in rt.choice(["oak", "birch", "bush", "bush", "conifer"], count)]
-        tree_size.append(rt.uniform(0.7, 1.2, count))
+        trees.append(copse(rt, centre))
+        candidates.append(Candidate("tree_group", tuple(centre), "copse"))
     n_single = int(rt.integers(cfg.single_trees[0], cfg.single_trees[1] + 1))
-    tree_xy.append(rt.uniform(-half + 5, half - 5, (n_single, 2)))
-    tree_kinds += [str(k) for k in rt.choice(["oak", "oak", "birch", "poplar", "bush"], n_single)]
-    tree_size.append(rt.uniform(0.9, 1.5, n_single))
-    tree_xy = np.concatenate(tree_xy)
-    tree_size = np.concatenate(tree_size)
-    inside = np.all(np.abs(tree_xy) < half - 4.0, axis=1)
-    keep = inside & outside(blocked_all, tree_xy)
-    add_trees(asm, lib, rt, terrain, tree_xy[keep], [k for k, ok in zip(tree_kinds, keep) if ok], tree_size[keep])
+    if grass_fields:
+        rects = np.array([pieces[i] for i in grass_fields])
+        pick = rects[rt.integers(0, len(rects), n_single)]
+        pts = rt.uniform(pick[:, :2] + 3.0, pick[:, 2:] - 3.0)
+        trees.append(tree_group(pts, rt.choice(["oak", "oak", "maple", "beech", "birch", "bush"], n_single),
+                                rt.uniform(0.5, 1.1, n_single)))
+    landmark = rt.uniform(-60.0, 60.0, 2)
+    if outside(blocked_all, landmark[None])[0] and not any(box(*pieces[i]).contains(Point(landmark)) for i in wooded):
+        trees.append(tree_group(landmark[None], ["oak"], [rt.uniform(1.1, 1.3)]))
+        candidates.append(Candidate("landmark", tuple(landmark), "old tree"))
+    # the point of interest, now that every candidate is known; trees far from it get less detail
+    poi = choose_poi(r["poi"], candidates, POI_REACH_M, r["poi"].uniform(-40.0, 40.0, 2))
+    tree_xy, tree_kinds, tree_age, tree_detail = join(trees)
+    far = np.linalg.norm(tree_xy - np.asarray(poi.xy), axis=1) > LOD_DISTANCE_M
+    tree_detail = np.where(far, np.minimum(tree_detail, INTERIOR_DETAIL), tree_detail)
+    keep = np.all(np.abs(tree_xy) < half - 4.0, axis=1) & outside(blocked_all, tree_xy)
+    add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep])
 
-    # ---- hay bales in one or two harvested fields
+    # ---- bales on mown and harvested fields, machines at work, a power line along the road
     rp = r["props"]
-    hay = lib.pick("hay", rp, 2)
-    open_fields = [p for p in pieces if p not in wood_fields]
-    for k in rp.choice(len(open_fields), size=min(2, len(open_fields)), replace=False):
-        pts = jittered_grid(rp, open_fields[int(k)], rp.uniform(14.0, 22.0), jitter=0.15)
-        pts = pts[(rp.random(len(pts)) < 0.6) & outside(blocked_all, pts)]
-        asm.add("prop", hay, round_bales(terrain, pts, lib.get(hay).tile_m))
+    for i, crop in crops.items():
+        if crop in ("hay_meadow", "stubble") and rp.random() < 0.5:
+            pts = jittered_grid(rp, pieces[i], rp.uniform(14.0, 22.0), jitter=0.15)
+            pts = pts[(rp.random(len(pts)) < 0.6) & outside(blocked_all, pts)]
+            hay = lib.pick(str(rp.choice(["hay", "bale_wrap"])), rp, 2)
+            asm.add("prop", hay, round_bales(terrain, pts, lib.get(hay).tile_m))
+        elif crop in ("wheat", "ploughed", "stubble") and rp.random() < 0.15:
+            x0, y0, x1, y1 = pieces[i]
+            spot = rp.uniform([x0 + 12, y0 + 12], [x1 - 12, y1 - 12]) if min(x1 - x0, y1 - y0) > 30 else None
+            if spot is not None and outside(blocked_all, spot[None])[0]:
+                machine = "combine" if crop == "wheat" else "tractor"
+                paint = lib.pick(str(rp.choice(["machine_paint", "machine_red"])), rp, 2)
+                rubber = lib.pick("rubber", rp, 1)
+                body, cabin, tyres = farm_machine(terrain, machine, spot, float(rp.uniform(0, 2 * np.pi)),
+                                                  lib.get(paint).tile_m, lib.get(rubber).tile_m)
+                asm.add("vehicle", paint, body)
+                asm.add("vehicle", lib.pick("car_glass", rp, 1), cabin)
+                asm.add("vehicle", rubber, tyres)
+    _power_lines(asm, lib, r["power"], terrain, road, plans)
 
+    add_horizon(asm, lib, r["horizon"], terrain, cfg.size_m, "rural")
     flight_paths = [road[:: max(len(road) // 60, 1)] if len(road) > 2 else road] + tracks
-    rq = r["poi"]
-    poi_xy = rq.uniform(-40.0, 40.0, 2)
-    return finish_world("rural", asm, lib, terrain, cfg, sun, sky, weather, poi_xy, flight_paths)
+    return finish_world("rural", asm, lib, terrain, cfg, sun, sky, weather, np.asarray(poi.xy), flight_paths, poi.kind)
 
 
 def _yards(rng: np.random.Generator, cfg: WorldConfig, road: LineString, half: float, terrain: Terrain) -> list[Polygon]:
-    """Rectangular farm yards beside the road, on the grid lines, inside the world."""
+    """Rectangular farm yards beside the road, on the grid lines, inside the world; the first one near
+    the middle of the world (a farmstead to orbit)."""
     yards = []
     n = int(rng.integers(cfg.farmsteads[0], cfg.farmsteads[1] + 1))
-    for _ in range(n * 20):
+    middle = road.project(Point(0.0, 0.0))
+    for attempt in range(n * 20):
         if len(yards) >= n:
             break
-        s = rng.uniform(0.1, 0.9) * road.length
+        if attempt < 10 and not yards:
+            s = float(np.clip(middle + rng.uniform(-60.0, 60.0), 0.0, road.length))
+        else:
+            s = rng.uniform(0.1, 0.9) * road.length
         p = np.asarray(road.interpolate(s).coords[0])
         q = np.asarray(road.interpolate(min(s + 1.0, road.length)).coords[0])
         d = (q - p) / max(np.linalg.norm(q - p), 1e-9)
@@ -230,73 +263,67 @@ def _yards(rng: np.random.Generator, cfg: WorldConfig, road: LineString, half: f
     return yards
 
 
-def _place(rng: np.random.Generator, region: Polygon, taken: list[Polygon], length: float, width: float,
-           base_yaw: float, margin: float = 3.0, tries: int = 40):
-    """A free spot for a length x width rectangle inside region: (centre, yaw, footprint) or None."""
-    inner = region.buffer(-margin)
-    if inner.is_empty:
-        return None
-    x0, y0, x1, y1 = inner.bounds
-    for _ in range(tries):
-        c = rng.uniform([x0, y0], [x1, y1])
-        yaw = base_yaw + rng.integers(0, 2) * np.pi / 2 + rng.normal(0, 0.04)
-        fp = to_world(box(-length / 2, -width / 2, length / 2, width / 2), c, yaw)
-        if inner.contains(fp) and not any(fp.buffer(margin).intersects(t) for t in taken):
-            taken.append(fp)
-            return c, yaw, fp
-    return None
+def _yard_ground(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain,
+                 variation: GroundVariation, plans: list[FarmPlan], qx: np.ndarray, qy: np.ndarray,
+                 yard_mask: np.ndarray) -> None:
+    """Cut the yards' quads into lawn (the gardens), sand (the paddocks) and worn gravel (the rest)."""
+    lawn_mask = np.zeros_like(yard_mask)
+    sand_mask = np.zeros_like(yard_mask)
+    for plan in plans:
+        if plan.garden is not None and not plan.garden.is_empty:
+            lawn_mask |= shapely.contains_xy(plan.garden, qx, qy)
+        if plan.paddock is not None:
+            sand_mask |= shapely.contains_xy(plan.paddock, qx, qy)
+    lawn_mask &= yard_mask & ~sand_mask
+    sand_mask &= yard_mask
+    for kind, mask, coverage in (("gravel", yard_mask & ~lawn_mask & ~sand_mask, 0.35), ("lawn", lawn_mask, 0.15),
+                                 ("sand", sand_mask, 0.0)):
+        material = lib.pick(kind, rng, 2)
+        piece = terrain.piece(mask, lib.get(material).tile_m, float(rng.integers(0, 2)) * np.pi / 2)
+        if coverage > 0 and len(piece.vertices):
+            piece = piece.with_weights(variation.weights(rng, piece.vertices[:, :2], coverage))
+        asm.add("ground", material, piece, name=f"ground_yard_{kind}")
 
 
-def _farmstead(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, yard: Polygon) -> None:
-    """A farmhouse, a barn, sheds, silos and a tractor in a yard."""
-    taken: list[Polygon] = []
-    specs = [("house", rng.uniform(10, 14), rng.uniform(8, 10)), ("barn", rng.uniform(20, 30), rng.uniform(12, 16))]
-    specs += [("shed", rng.uniform(6, 10), rng.uniform(4, 6)) for _ in range(int(rng.integers(1, 3)))]
-    for kind, length, width in specs:
-        spot = _place(rng, yard, taken, length, width, 0.0)
-        if spot is None:
-            continue
-        centre, yaw, _ = spot
-        if kind == "house":
-            wall_mat = lib.pick(str(rng.choice(["plaster", "brick"])), rng)
-            roof_mat = lib.pick(str(rng.choice(["roof_tiles", "roof_slate"])), rng)
-            roof_kind = str(rng.choice(["gable", "gable", "hip"]))
-            parts = pitched_building(terrain, centre, yaw, length, width, rng.uniform(5.0, 6.5), roof_kind,
-                                     np.tan(np.radians(rng.uniform(35, 45))) * width / 2, 0.5,
-                                     lib.get(wall_mat).tile_m, lib.get(roof_mat).tile_m)
-        elif kind == "barn":
-            wall_mat = lib.pick(str(rng.choice(["planks", "brick", "concrete"])), rng)
-            roof_mat = lib.pick(str(rng.choice(["metal_roof", "roof_tiles"])), rng)
-            parts = pitched_building(terrain, centre, yaw, length, width, rng.uniform(5.0, 7.0), "gable",
-                                     np.tan(np.radians(rng.uniform(18, 26))) * width / 2, 0.4,
-                                     lib.get(wall_mat).tile_m, lib.get(roof_mat).tile_m)
-        else:
-            wall_mat = lib.pick("planks", rng)
-            roof_mat = lib.pick("metal_roof", rng)
-            parts = pitched_building(terrain, centre, yaw, length, width, rng.uniform(2.6, 3.2), "shed",
-                                     rng.uniform(0.6, 1.2), 0.3, lib.get(wall_mat).tile_m, lib.get(roof_mat).tile_m)
-        asm.add("building", wall_mat, parts.walls)
-        asm.add("roof", roof_mat, parts.roof)
-
-    metal = lib.pick("silo_metal", rng, 2)
-    for _ in range(int(rng.integers(1, 4))):
-        radius = rng.uniform(2.5, 3.5)
-        spot = _place(rng, yard, taken, 2 * radius, 2 * radius, 0.0, margin=1.5)
-        if spot is None:
-            continue
-        centre = spot[0]
-        lo, hi = terrain.range_under(centre + radius * np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [0.7, 0.7], [-0.7, -0.7]]))
-        height = rng.uniform(10, 18)
-        tile = lib.get(metal).tile_m
-        body = prisms(np.array([[centre[0], centre[1], lo - 0.5]]), radius, hi - lo + 0.5 + height, 12, tile, top=False)
-        cap = cones(np.array([[centre[0], centre[1], hi + height]]), radius * 1.04, radius * 0.5, 12, tile)
-        asm.add("building", metal, body)
-        asm.add("roof", metal, cap, name=f"roof_{metal}_silo")
-
-    paint = lib.pick("machine_paint", rng, 3)
+def _road_cars(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, road: LineString) -> None:
+    """A few cars driving on the road (right-hand traffic)."""
+    n = int(rng.integers(0, 4))
+    if n == 0 or road.length < 60:
+        return
+    s = rng.uniform(20.0, road.length - 20.0, n)
+    p = np.array([road.interpolate(v).coords[0] for v in s])
+    q = np.array([road.interpolate(v + 1.0).coords[0] for v in s])
+    d = (q - p) / np.maximum(np.linalg.norm(q - p, axis=1, keepdims=True), 1e-9)
+    side = np.where(rng.random(n) < 0.5, -1.0, 1.0)
+    left = np.stack([-d[:, 1], d[:, 0]], 1)
+    xy = p - side[:, None] * 1.5 * left
+    yaw = np.arctan2(d[:, 1], d[:, 0]) + np.where(side > 0, 0.0, np.pi)
+    paints = lib.car_paints()
+    colour = rng.integers(0, len(paints), n)
     glass = lib.pick("car_glass", rng, 1)
-    spot = _place(rng, yard, taken, TRACTOR["length"], TRACTOR["width"], 0.0, margin=2.0)
-    if spot is not None:
-        body, cabin = boxy_vehicle(terrain, spot[0][None], spot[1], TRACTOR, lib.get(paint).tile_m)
-        asm.add("vehicle", paint, body)
-        asm.add("vehicle", glass, cabin)
+    for c in np.unique(colour):
+        body, cabin = boxy_vehicle(terrain, xy[colour == c], yaw[colour == c], CAR, lib.get(paints[c]).tile_m)
+        asm.add("car", paints[c], body)
+        asm.add("car", glass, cabin)
+
+
+def _power_lines(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, road: np.ndarray,
+                 plans: list[FarmPlan]) -> None:
+    """A low-voltage line on wooden poles along one side of the road, with a branch to the first farm."""
+    if rng.random() > 0.75 or len(road) < 3:
+        return
+    line = LineString(road).offset_curve(float(rng.choice([-1.0, 1.0])) * rng.uniform(8.0, 12.0))
+    if line.is_empty or line.geom_type != "LineString":
+        return
+    paths = [np.asarray(line.coords)]
+    if plans:
+        c = plans[0].centre
+        start = np.asarray(line.interpolate(line.project(Point(c))).coords[0])
+        if np.linalg.norm(c - start) > 20:
+            paths.append(np.array([start, start + 0.8 * (c - start)]))
+    wood, wire = lib.pick("wood", rng, 2), lib.pick("dark_metal", rng, 1)
+    for path in paths:
+        poles, wires = power_line(terrain, path, rng.uniform(40.0, 55.0), rng.uniform(8.5, 10.5), rng.uniform(0.4, 0.9),
+                                  3, lib.get(wood).tile_m, lib.get(wire).tile_m)
+        asm.add("power_pole", wood, poles)
+        asm.add("power_line", wire, wires)

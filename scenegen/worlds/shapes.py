@@ -17,11 +17,13 @@ UP = np.array([0.0, 0.0, 1.0])
 
 @dataclass
 class Part:
-    """A piece of mesh: vertices (N, 3) float64, faces (M, 3) int64, uvs (N, 2) float64 (tiles)."""
+    """A piece of mesh: vertices (N, 3) float64, faces (M, 3) int64, uvs (N, 2) float64 (tiles), and
+    optional blend weights (N,) in [0, 1] towards the material's partner (scenegen.spec)."""
 
     vertices: np.ndarray
     faces: np.ndarray
     uvs: np.ndarray
+    weights: np.ndarray | None = None
 
     @staticmethod
     def empty() -> "Part":
@@ -30,16 +32,24 @@ class Part:
     def __len__(self) -> int:
         return len(self.faces)
 
+    def with_weights(self, weights) -> "Part":
+        """The same mesh with blend weights (N,) (a scalar for all vertices), clipped to [0, 1]."""
+        w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (len(self.vertices),))
+        return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0))
+
 
 def concat_parts(parts: list[Part]) -> Part:
-    """All parts as one, face indices shifted."""
+    """All parts as one, face indices shifted; weights kept (0 for parts without) if any part has them."""
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         return Part.empty()
     offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+    weights = None
+    if any(p.weights is not None for p in parts):
+        weights = np.concatenate([p.weights if p.weights is not None else np.zeros(len(p.vertices)) for p in parts])
     return Part(np.concatenate([p.vertices for p in parts]),
                 np.concatenate([p.faces + o for p, o in zip(parts, offsets)]),
-                np.concatenate([p.uvs for p in parts]))
+                np.concatenate([p.uvs for p in parts]), weights)
 
 
 def face_normals(tri: np.ndarray) -> np.ndarray:
@@ -48,17 +58,22 @@ def face_normals(tri: np.ndarray) -> np.ndarray:
 
 
 def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: float | np.ndarray = 0.0,
-            min_area: float = 1e-6) -> Part:
+            min_area: float = 1e-6, weights: np.ndarray | None = None) -> Part:
     """Unshare vertices per face and project UVs onto each face's plane (see module docstring).
 
     vertices: (V, 3) or (B, V, 3) for B instances of one template; faces: (F, 3) template faces.
     v_origin: z (scalar or (B,)) where v = 0 on vertical faces (e.g. the ground level of a building).
+    weights: blend weights broadcastable to (B, V) (per instance: (B, 1)), carried to the new vertices.
     Faces with area below min_area (m²) are dropped.
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     if vertices.ndim == 2:
         vertices = vertices[None]
     batch = vertices.shape[0]
+    corner_weights = None
+    if weights is not None:
+        w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, vertices.shape[1]))
+        corner_weights = w[:, faces].reshape(-1, 3)
     tri = vertices[:, faces]                                   # (B, F, 3, 3)
     origin = np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,))
     origin = np.repeat(origin, len(faces))
@@ -67,6 +82,8 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     area2 = np.linalg.norm(n, axis=1)
     keep = area2 > 2.0 * min_area
     tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
+    if corner_weights is not None:
+        corner_weights = np.clip(corner_weights[keep].reshape(-1), 0.0, 1.0)
     n = n / area2[:, None]
     flat = np.abs(n[:, 2]) > 0.95
     t = np.stack([-n[:, 1], n[:, 0], np.zeros(len(n))], axis=1)
@@ -77,7 +94,7 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     u = np.einsum("mkc,mc->mk", shifted, t)
     v = np.einsum("mkc,mc->mk", shifted, b)
     uvs = np.stack([u, v], axis=-1).reshape(-1, 2) / tile_m
-    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs)
+    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights)
 
 
 # ------------------------------------------------------------------ templates (shared vertices)
@@ -130,6 +147,21 @@ def icosahedron_template() -> tuple[np.ndarray, np.ndarray]:
     return v, f
 
 
+def icosphere_template(level: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit sphere from the icosahedron, each face split into 4 ``level`` times: (10*4^l + 2, 3), (20*4^l, 3)."""
+    v, f = icosahedron_template()
+    for _ in range(level):
+        edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+        unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+        mid = v[unique].mean(axis=1)
+        mid /= np.linalg.norm(mid, axis=1, keepdims=True)
+        m = len(v) + inverse.reshape(3, -1).T                       # (F, 3): midpoints of edges 01, 12, 20
+        v = np.concatenate([v, mid])
+        f = np.concatenate([np.stack([f[:, 0], m[:, 0], m[:, 2]], 1), np.stack([m[:, 0], f[:, 1], m[:, 1]], 1),
+                            np.stack([m[:, 2], m[:, 1], f[:, 2]], 1), m])
+    return v, f
+
+
 # ------------------------------------------------------------------ placing many instances
 
 def place(template_vertices: np.ndarray, position: np.ndarray, scale: np.ndarray, yaw: np.ndarray | float = 0.0) -> np.ndarray:
@@ -146,6 +178,19 @@ def place(template_vertices: np.ndarray, position: np.ndarray, scale: np.ndarray
     x = c * local[..., 0] - s * local[..., 1]
     y = s * local[..., 0] + c * local[..., 1]
     return np.stack([x, y, local[..., 2]], axis=-1) + position[:, None, :]
+
+
+def convex_solids(vertices: np.ndarray, faces: np.ndarray, tile_m: float) -> Part:
+    """Faceted copies (B, V, 3) of a convex template whose every face is turned away from its copy's centre:
+    for copies that were mirrored or sheared on the way (their winding would otherwise flip)."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    tri = vertices[:, faces].copy()                                            # (B, F, 3, 3)
+    normal = np.cross(tri[..., 1, :] - tri[..., 0, :], tri[..., 2, :] - tri[..., 0, :])
+    outward = tri.mean(axis=2) - vertices.mean(axis=1)[:, None, :]
+    flip = np.einsum("bfc,bfc->bf", normal, outward) < 0
+    tri[flip] = tri[flip][:, ::-1]
+    flat = tri.reshape(-1, 3)
+    return faceted(flat, np.arange(len(flat), dtype=np.int64).reshape(-1, 3), tile_m)
 
 
 def boxes(position, size, yaw, tile_m: float, v_origin=0.0) -> Part:
@@ -177,6 +222,44 @@ def blobs(rng: np.random.Generator, centre, radii, tile_m: float, jitter: float 
     yaw = rng.uniform(0, 2 * np.pi, len(centre))
     verts = place(v, np.zeros_like(centre), radii, yaw) * lumps + centre[:, None, :]
     return faceted(verts, f, tile_m)
+
+
+def lumpy_spheres(rng: np.random.Generator, centre, radii, tile_m: float, level: int = 1, roughness: float = 0.25,
+                  flatten: float = 0.6, weights=None) -> Part:
+    """Leaf clusters and bushes: icospheres scaled by radii (B, 3), each vertex pushed in or out by up to
+    ``roughness`` of its radius (a clumped, gapped surface), the lower half squashed by ``flatten``."""
+    v, f = icosphere_template(level)
+    centre = np.atleast_2d(np.asarray(centre, dtype=np.float64))
+    n = len(centre)
+    bumps = 1.0 + roughness * (rng.random((n, len(v), 1)) * 2.0 - 1.0)
+    local = v[None] * bumps
+    local[..., 2] = np.where(local[..., 2] < 0, local[..., 2] * flatten, local[..., 2])
+    yaw = rng.uniform(0, 2 * np.pi, n)
+    c, s_ = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    scaled = local * np.asarray(radii, dtype=np.float64)[:, None, :]
+    x = c * scaled[..., 0] - s_ * scaled[..., 1]
+    y = s_ * scaled[..., 0] + c * scaled[..., 1]
+    verts = np.stack([x, y, scaled[..., 2]], axis=-1) + centre[:, None, :]
+    return faceted(verts, f, tile_m, weights=weights)
+
+
+def tubes(p0: np.ndarray, p1: np.ndarray, r0, r1, sides: int, tile_m: float, weights=None) -> Part:
+    """Tapered open cylinders (trunks, branches, poles) from p0 (B, 3) to p1 (B, 3), radii r0 at p0 and r1 at p1."""
+    p0, p1 = np.atleast_2d(p0).astype(np.float64), np.atleast_2d(p1).astype(np.float64)
+    n = len(p0)
+    axis = p1 - p0
+    axis_u = axis / np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-12)
+    helper = np.where(np.abs(axis_u[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
+    a = np.cross(axis_u, helper)
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b = np.cross(axis_u, a)
+    angle = np.arange(sides) * 2 * np.pi / sides
+    ring = np.cos(angle)[None, :, None] * a[:, None, :] + np.sin(angle)[None, :, None] * b[:, None, :]   # (B, S, 3)
+    r0 = np.broadcast_to(np.asarray(r0, dtype=np.float64), (n,))[:, None, None]
+    r1 = np.broadcast_to(np.asarray(r1, dtype=np.float64), (n,))[:, None, None]
+    verts = np.concatenate([p0[:, None, :] + r0 * ring, p1[:, None, :] + r1 * ring], axis=1)
+    _, f = prism_template(sides, top=False)
+    return faceted(verts, f, tile_m, weights=weights)
 
 
 def beams(p0: np.ndarray, p1: np.ndarray, width: float, height: float, tile_m: float) -> Part:

@@ -9,11 +9,12 @@ the grid by a per-quad label: neighbouring pieces share vertex positions exactly
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from shapely.geometry import Polygon
 
-from scenegen.worlds.noise import fbm
+from scenegen.worlds.noise import NoiseField
 from scenegen.worlds.shapes import Part
 
 
@@ -23,6 +24,8 @@ class Terrain:
     y0: float
     spacing: float
     z: np.ndarray                    # (rows, cols) float64 vertex heights
+    # The uncarved height function the grid was sampled from, defined beyond the grid too (the horizon).
+    natural_height: Callable[[np.ndarray], np.ndarray] | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -108,13 +111,18 @@ def make_terrain(rng: np.random.Generator, size_m: float, spacing: float, relief
     heights spanning relief_m peak to peak with the lowest point near z = 0. feature_m is the wavelength
     of the largest hills; octaves halve it (the finest stays > ~25 m, so draped strips follow closely)."""
     n = int(round(size_m / spacing)) + 1
-    coords = np.arange(n) * spacing
+    coords = np.arange(n) * spacing - size_m / 2.0
     x, y = np.meshgrid(coords, coords)
     cells = max(int(round(size_m / feature_m)), 1)
-    # sample a larger periodic domain so opposite edges of the world do not match
-    h = fbm(rng, x / (2.0 * size_m), y / (2.0 * size_m), cells * 2, octaves=octaves, persistence=0.45)
-    h = (h - h.min()) / max(h.max() - h.min(), 1e-9) * relief_m
-    return Terrain(-size_m / 2.0, -size_m / 2.0, spacing, h)
+    # a periodic domain twice the world's size, so opposite edges of the world do not match
+    field = NoiseField(rng, 2.0 * size_m, size_m / cells, octaves=octaves, persistence=0.45)
+    raw = field(np.stack([x, y], axis=-1))
+    lo, span = float(raw.min()), max(float(raw.max() - raw.min()), 1e-9)
+
+    def natural_height(xy: np.ndarray) -> np.ndarray:
+        return (field(xy) - lo) / span * relief_m
+
+    return Terrain(-size_m / 2.0, -size_m / 2.0, spacing, (raw - lo) / span * relief_m, natural_height)
 
 
 def carve_pond(terrain: Terrain, rng: np.random.Generator, centre: np.ndarray, radius: float) -> tuple[Polygon, float]:

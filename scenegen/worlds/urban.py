@@ -1,4 +1,5 @@
-"""The urban world: a street grid of irregular blocks, varied buildings, sidewalks, markings, cars, lights, trees, a park."""
+"""The urban world: a street grid of irregular blocks with kerbs, varied buildings with roof and façade
+detail, sidewalks, markings, cars, lights, street furniture, trees, a park, a square, land to the horizon."""
 
 from __future__ import annotations
 
@@ -10,15 +11,20 @@ from shapely.geometry import Polygon, box
 
 from scenegen.spec import SceneSpec
 from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.buildings import flat_building, flat_surface, footprint, pitched_building, to_world
+from scenegen.worlds.buildings import flat_surface, footprint, to_world
 from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.environment import draw_environment
+from scenegen.worlds.ground import GroundVariation, worn_strip
+from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.layout import jittered_grid, snap
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.props import CAR, VAN, boxy_vehicle, dashes, draped_strip, straight_strips, street_lights
+from scenegen.worlds.poi import Candidate, choose_poi
 from scenegen.worlds.seeding import child_rngs
+from scenegen.worlds.street_furniture import kerbs, park_furniture, square_furniture, street_furniture
 from scenegen.worlds.shapes import boxes, concat_parts, prisms
 from scenegen.worlds.terrain import Terrain, carve_pond, make_terrain
+from scenegen.worlds.urban_buildings import add_urban_building
 from scenegen.worlds.vegetation import add_trees
 from scenegen.worlds.world import finish_world
 
@@ -26,6 +32,7 @@ SIDEWALK_M = 4.0
 STREET_WIDTHS = np.array([12.0, 16.0, 20.0, 24.0])
 STREET_WEIGHTS = np.array([0.3, 0.35, 0.25, 0.1])
 MARK_LIFT_M = 0.03
+POI_REACH_M = 100.0
 
 
 @dataclass(frozen=True)
@@ -82,7 +89,7 @@ def street_segments(street: Street, crossing: list[Street], half: float, margin:
 
 def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     r = child_rngs(rng, ("environment", "materials", "terrain", "streets", "blocks", "buildings", "roofs",
-                         "cars", "lights", "trees", "park", "poi"))
+                         "cars", "lights", "trees", "park", "poi", "ground", "details", "furniture", "horizon"))
     sun, sky, weather = draw_environment(r["environment"], cfg)
     lib = MaterialLibrary(r["materials"], weather)
     half = cfg.size_m / 2.0
@@ -90,6 +97,8 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     terrain = make_terrain(r["terrain"], cfg.size_m, spacing, float(r["terrain"].uniform(*cfg.urban_relief_m)),
                            feature_m=400.0, octaves=2)
     asm = Assembler()
+    variation = GroundVariation(r["ground"], cfg.size_m)
+    candidates: list[Candidate] = []
 
     # ---- street grid
     xs = street_positions(r["streets"], half, cfg.block_size_m, spacing)
@@ -121,11 +130,17 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         core = (qx >= x0 + SIDEWALK_M) & (qx < x1 - SIDEWALK_M) & (qy >= y0 + SIDEWALK_M) & (qy < y1 - SIDEWALK_M)
         label[inside] = 1                                             # sidewalk
         label[core] = {"built": 2, "park": 3, "square": 4}[roles[i]]
-    ground = {0: ("road", "asphalt"), 1: ("sidewalk", "sidewalk"), 2: ("ground", "courtyard"),
-              3: ("park", "grass"), 4: ("ground", "plaza")}
-    for value, (category, kind) in ground.items():
+    # (category, material kind, share of the partner: patched asphalt, worn paving and lawn, stains)
+    ground = {0: ("road", "asphalt", 0.08), 1: ("sidewalk", "sidewalk", 0.1), 2: ("ground", "courtyard", 0.0),
+              3: ("park", "lawn", 0.15), 4: ("ground", "plaza", 0.0)}
+    for value, (category, kind, coverage) in ground.items():
         material = lib.pick(kind, r["blocks"], 1)
-        asm.add(category, material, terrain.piece(label == value, lib.get(material).tile_m), name=f"ground_{kind}")
+        piece = terrain.piece(label == value, lib.get(material).tile_m)
+        if coverage > 0 and len(piece.vertices):
+            piece = piece.with_weights(variation.weights(r["ground"], piece.vertices[:, :2], coverage, mottle=0.1))
+        asm.add(category, material, piece, name=f"ground_{kind}")
+    kerb = lib.pick("kerb", r["blocks"], 1)
+    asm.add("kerb", kerb, kerbs(terrain, blocks, lib.get(kerb).tile_m))
 
     # ---- buildings
     storey_lo, storey_hi = cfg.storeys
@@ -151,15 +166,21 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
             else:
                 cap = local_hi if lot_kind == "tower" else min(local_hi, 8)
                 storeys = int(round(storey_lo + (max(cap, storey_lo) - storey_lo) * rb.random() ** 1.5))
-            _building(asm, lib, rb, r["roofs"], terrain, poly, shape, storeys, facades, glass)
+            add_urban_building(asm, lib, rb, r["roofs"], r["details"], terrain, poly, shape, lot_kind, storeys,
+                               facades, glass)
+            centroid = poly.centroid.coords[0]
+            candidates.append(Candidate("landmark" if i == central and k == 0 else "building", tuple(centroid),
+                                        f"{storeys} storeys"))
 
     # ---- park and square
     for i, b in enumerate(blocks):
         inner = (b[0] + SIDEWALK_M, b[1] + SIDEWALK_M, b[2] - SIDEWALK_M, b[3] - SIDEWALK_M)
         if roles[i] == "park":
             _park(asm, lib, r["park"], terrain, inner)
+            candidates.append(Candidate("tree_group", ((b[0] + b[2]) / 2, (b[1] + b[3]) / 2), "park"))
         elif roles[i] == "square":
             _square(asm, lib, r["park"], terrain, inner)
+            candidates.append(Candidate("landmark", ((b[0] + b[2]) / 2, (b[1] + b[3]) / 2), "fountain"))
 
     # ---- markings, cars, street lights and street trees along the street segments
     paint = lib.pick("marking", r["streets"], 1)
@@ -218,16 +239,22 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         pts = np.concatenate(tree_xy)
         pts = pts[np.all(np.abs(pts) < half - 3.0, axis=1)]
         rt = r["trees"]
-        add_trees(asm, lib, rt, terrain, pts, [str(k) for k in rt.choice(["oak", "birch"], len(pts))],
-                  rt.uniform(0.55, 0.8, len(pts)))
+        add_trees(asm, lib, rt, terrain, pts, [str(k) for k in rt.choice(["oak", "maple", "birch"], len(pts))],
+                  rt.uniform(0.4, 0.65, len(pts)))
+    segments = [(seg, st.width) for st in streets
+                for seg in street_segments(st, [c for c in streets if c.axis != st.axis], half, 0.0)]
+    street_furniture(asm, lib, r["furniture"], terrain, streets, segments)
+    add_horizon(asm, lib, r["horizon"], terrain, cfg.size_m, "urban")
 
-    # ---- flight paths: the street centre lines; point of interest: the crossing nearest the middle
+    # ---- flight paths: the street centre lines; point of interest: an object near the middle (or the crossing)
     flight_paths = [np.array([[s.centre, -half], [s.centre, half]]) if s.axis == 0 else np.array([[-half, s.centre], [half, s.centre]])
                     for s in streets]
     cx = min((s.centre for s in streets if s.axis == 0), key=abs, default=0.0)
     cy = min((s.centre for s in streets if s.axis == 1), key=abs, default=0.0)
-    poi_xy = np.array([cx, cy]) + r["poi"].uniform(-3.0, 3.0, 2)
-    return finish_world("urban", asm, lib, terrain, cfg, sun, sky, weather, poi_xy, flight_paths)
+    crossing = np.array([cx, cy]) + r["poi"].uniform(-3.0, 3.0, 2)
+    candidates.append(Candidate("crossing", tuple(crossing), "crossing"))
+    poi = choose_poi(r["poi"], candidates, POI_REACH_M, crossing)
+    return finish_world("urban", asm, lib, terrain, cfg, sun, sky, weather, np.asarray(poi.xy), flight_paths, poi.kind)
 
 
 def _perimeter_lots(rng: np.random.Generator, inner) -> list[tuple[Polygon, str, str]]:
@@ -277,46 +304,6 @@ def _tower_lots(rng: np.random.Generator, inner) -> list[tuple[Polygon, str, str
     return lots
 
 
-def _building(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, roof_rng: np.random.Generator,
-              terrain: Terrain, poly: Polygon, shape: str, storeys: int, facades: list[str], glass: list[str]) -> None:
-    """One building: a facade material fixes the storey height; flat roof with clutter, or pitched."""
-    wall_mat = glass[int(rng.integers(len(glass)))] if storeys >= 10 and rng.random() < 0.6 else facades[int(rng.integers(len(facades)))]
-    wall = lib.get(wall_mat)
-    storey_h = wall.tile_m / wall.params.get("rows", 4.0)
-    height = storeys * storey_h
-    x0, y0, x1, y1 = poly.bounds
-    if shape == "rect" and storeys <= 5 and roof_rng.random() < 0.45:
-        length, width = max(x1 - x0, y1 - y0), min(x1 - x0, y1 - y0)
-        yaw = 0.0 if (x1 - x0) >= (y1 - y0) else np.pi / 2
-        roof_mat = lib.pick(str(roof_rng.choice(["roof_tiles", "roof_slate"])), roof_rng)
-        rise = np.tan(np.radians(roof_rng.uniform(25, 40))) * width / 2
-        parts = pitched_building(terrain, ((x0 + x1) / 2, (y0 + y1) / 2), yaw, length, width, height,
-                                 str(roof_rng.choice(["gable", "hip"])), rise, 0.0, wall.tile_m, lib.get(roof_mat).tile_m)
-        asm.add("building", wall_mat, parts.walls)
-        asm.add("roof", roof_mat, parts.roof)
-        return
-    roof_mat = lib.pick("flat_roof", roof_rng)
-    parts = flat_building(terrain, poly, height, wall.tile_m, lib.get(roof_mat).tile_m)
-    asm.add("building", wall_mat, parts.walls)
-    asm.add("roof", roof_mat, parts.roof)
-    # roof clutter: air-conditioning boxes and a stair tower, kept clear of the roof edge
-    deck = poly.buffer(-2.0)
-    if deck.is_empty:
-        return
-    dx0, dy0, dx1, dy1 = deck.bounds
-    n = int(min(12, deck.area / 120.0)) + 1
-    pts = roof_rng.uniform([dx0, dy0], [dx1, dy1], (n * 3, 2))
-    pts = pts[shapely.contains_xy(deck, pts[:, 0], pts[:, 1])][:n]
-    concrete = lib.pick("concrete", roof_rng, 2)
-    tile = lib.get(concrete).tile_m
-    if len(pts):
-        size = np.c_[roof_rng.uniform(1.0, 2.5, len(pts)), roof_rng.uniform(1.0, 2.0, len(pts)), roof_rng.uniform(0.8, 1.6, len(pts))]
-        asm.add("roof_clutter", concrete, boxes(np.c_[pts, np.full(len(pts), parts.top_z - 0.05)], size, 0.0, tile))
-    if storeys >= 4 and len(pts):
-        asm.add("roof_clutter", concrete, boxes(np.array([[pts[0, 0], pts[0, 1], parts.top_z - 0.05]]),
-                                                np.array([[4.0, 3.0, 3.0]]), 0.0, tile))
-
-
 def _cars(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, xy: np.ndarray, yaw: np.ndarray) -> None:
     """Boxy cars and vans in a handful of colours."""
     paints = lib.car_paints()
@@ -346,7 +333,9 @@ def _park(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrai
     gravel = lib.pick("gravel", rng, 1)
     paths = [np.array([[x0, y0], [x1, y1]]), np.array([[x0, y1], [x1, y0]])]
     for p in paths:
-        asm.add("path", gravel, draped_strip(terrain, p, 3.0, 0.05, lib.get(gravel).tile_m))
+        asm.add("path", gravel, worn_strip(terrain, rng, p, 3.0, 0.05, lib.get(gravel).tile_m,
+                                           np.array([1.0, 0.3, 0.0, 0.0, 0.3, 1.0]), ragged_m=0.15))
+    park_furniture(asm, lib, rng, terrain, paths)
     pts = jittered_grid(rng, inner, rng.uniform(9.0, 14.0), jitter=0.45)
     clear = (_distance_to_segment(pts, *paths[0]) > 4.0) & (_distance_to_segment(pts, *paths[1]) > 4.0)
     pts = pts[clear & (rng.random(len(pts)) < 0.6)]
@@ -357,8 +346,8 @@ def _park(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrai
         water = lib.pick("water", rng, 1)
         asm.add("water", water, flat_surface(outline, level, lib.get(water).tile_m))
         pts = pts[np.linalg.norm(pts - centre, axis=1) > radius * 1.8]
-    add_trees(asm, lib, rng, terrain, pts, [str(k) for k in rng.choice(["oak", "birch", "conifer", "bush"], len(pts))],
-              rng.uniform(0.7, 1.2, len(pts)))
+    add_trees(asm, lib, rng, terrain, pts, [str(k) for k in rng.choice(["oak", "maple", "beech", "birch", "conifer", "bush"], len(pts))],
+              rng.uniform(0.5, 1.0, len(pts)))
 
 
 def _square(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, inner) -> None:
@@ -378,4 +367,5 @@ def _square(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terr
     asm.add("water", water, basin)
     inset = 6.0
     corners = np.array([[x0 + inset, y0 + inset], [x1 - inset, y0 + inset], [x1 - inset, y1 - inset], [x0 + inset, y1 - inset]])
-    add_trees(asm, lib, rng, terrain, corners, ["oak"] * 4, np.full(4, 0.8))
+    add_trees(asm, lib, rng, terrain, corners, ["maple"] * 4, np.full(4, 0.6))
+    square_furniture(asm, lib, rng, terrain, centre, radius, inner)

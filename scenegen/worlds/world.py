@@ -16,10 +16,11 @@ from scenegen.worlds.terrain import Terrain
 
 def finish_world(kind: str, asm: Assembler, lib: MaterialLibrary, terrain: Terrain, cfg: WorldConfig,
                  sun: Sun, sky: Sky, weather: Weather, poi_xy: np.ndarray,
-                 flight_paths: list[np.ndarray]) -> SceneSpec:
+                 flight_paths: list[np.ndarray], poi_kind: str) -> SceneSpec:
     """Merge the parts, rasterise the height grid and fill every SceneSpec field (the caller sets the seed)."""
     objects = asm.objects()
     used = {o.material for o in objects}
+    used |= {lib.materials[name].blend_with for name in used} - {""}
     materials = {name: m for name, m in lib.materials.items() if name in used}
     half = cfg.size_m / 2.0
     extent = (-half, -half, half, half)
@@ -29,4 +30,4 @@ def finish_world(kind: str, asm: Assembler, lib: MaterialLibrary, terrain: Terra
     return SceneSpec(kind=kind, seed=0, extent=extent, poi=poi, objects=objects, materials=materials,
                      sun=sun, sky=sky, weather=weather, heights=heights,
                      flight_paths=[np.asarray(p, dtype=np.float64) for p in flight_paths],
-                     settings=dataclasses.asdict(cfg))
+                     settings=dataclasses.asdict(cfg), poi_kind=poi_kind)
