@@ -14,6 +14,7 @@ from scenegen.camera import Intrinsics
 from scenegen.errors import UserError
 from scenegen.trajectories import TRAJECTORY_KINDS
 from scenegen.trajectories.config import FlightConfig
+from scenegen.trajectories.presets import apply_flight_preset
 from scenegen.worlds.config import WorldConfig
 
 SCENE_KINDS = ("rural", "urban")
@@ -45,8 +46,12 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
     texture_size: int = _DEFAULT.texture_size
     device: str = _DEFAULT.device
     exposure: float = 1.0
+    flight_preset: str = "default"      # flight envelope: scenegen/trajectories/presets.py
     world: WorldConfig = field(default_factory=WorldConfig)
     flight: FlightConfig = field(default_factory=FlightConfig)
+
+    def __post_init__(self):
+        self.flight = apply_flight_preset(self.flight, self.flight_preset)
 
     def size(self) -> tuple[int, int]:
         """(width, height) from the resolution string; UserError if it is not WxH or too small."""

@@ -121,3 +121,54 @@ def test_clearance_on_generated_worlds(generated_worlds, kind, traj_kind):
             gap, overhead = _downward_clearance(mesh, positions, cfg.clearance_radius_m)
             assert gap.min() >= cfg.clearance_m - 1e-6, (kind, traj_kind, seed, gap.min())
             assert not overhead.any()
+
+
+# ------------------------------------------------------------------ flight presets
+
+def test_presets_set_the_ranges_and_explicit_keys_win():
+    from scenegen.trajectories.presets import FLIGHT_PRESETS, apply_flight_preset
+
+    assert apply_flight_preset(FlightConfig(), "default") == FlightConfig()
+    oblique = apply_flight_preset(FlightConfig(), "oblique-photo")
+    assert oblique.forward_altitude_m == FLIGHT_PRESETS["oblique-photo"]["forward_altitude_m"]
+    mine = apply_flight_preset(FlightConfig(forward_altitude_m=[30.0, 35.0]), "oblique-photo")
+    assert mine.forward_altitude_m == [30.0, 35.0] and mine.forward_pitch_deg == oblique.forward_pitch_deg
+    with pytest.raises(UserError, match="unknown flight preset"):
+        apply_flight_preset(FlightConfig(), "helicopter")
+
+
+def _depth_percentiles(spec, traj, intr) -> np.ndarray:
+    from render.raycast import cast_pixel_rays
+
+    mesh = spec.merged_mesh()
+    depths = [cast_pixel_rays(mesh, intr, traj.poses[i])[0] for i in range(0, len(traj), 5)]
+    d = np.concatenate([x[np.isfinite(x)] for x in depths])
+    return np.percentile(d, [5, 50, 95])
+
+
+@pytest.mark.parametrize("kind", TRAJECTORY_KINDS)
+def test_photo_presets_see_farther_than_the_default(world, kind):
+    """On the flat box world the default flights see 10-100 m; the oblique photo preset's median depth is
+    beyond 70 m (the real lewis photos: 122 m; towers stand in the way here) and its far end beyond 150 m; the nadir preset looks from
+    60-110 m straight down."""
+    from scenegen.trajectories.presets import apply_flight_preset
+
+    intr = Intrinsics.from_fov(70.0, 48, 28)
+    default = _depth_percentiles(world, make_trajectory(kind, world, intr, 20, seed=4), intr)
+    oblique = _depth_percentiles(world, make_trajectory(kind, world, intr, 20, seed=4,
+                                                        cfg=apply_flight_preset(FlightConfig(), "oblique-photo")), intr)
+    assert default[1] < 100.0
+    assert oblique[1] > 70.0 and oblique[2] > 150.0 and oblique[1] > default[1]
+    if kind == "flyover":
+        nadir = make_trajectory(kind, world, intr, 20, seed=4, cfg=apply_flight_preset(FlightConfig(), "nadir-photo"))
+        assert (nadir.poses[:, 2, 2] < -np.cos(np.radians(5))).all()
+        assert 55.0 < nadir.positions[:, 2].min() and nadir.positions[:, 2].max() < 120.0
+
+
+def test_render_config_takes_the_preset():
+    from render.config import RenderConfig
+
+    cfg = RenderConfig(flight_preset="nadir-photo")
+    assert cfg.flight.flyover_pitch_deg[0] >= 85.0
+    with pytest.raises(UserError, match="flight preset"):
+        RenderConfig(flight_preset="low")

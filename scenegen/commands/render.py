@@ -6,6 +6,7 @@ from render.camera_options import PRESETS
 from render.config import ENGINES, SCENE_KINDS, RenderConfig
 from scenegen.config import add_dataclass_arguments, resolve_config
 from scenegen.trajectories import TRAJECTORY_KINDS
+from scenegen.trajectories.presets import FLIGHT_PRESETS
 
 HELP = "render a sequence (RGB + exact depth) of a generated world"
 
@@ -28,13 +29,15 @@ _HELP_TEXTS = {
     "sensor_noise": "photon shot noise and read noise of the preset's 12 MP sensor, binned to the frame size",
     "iso": "sensor gain for --sensor-noise", "distortion": "lens distortion k1 k2 p1 p2 (OpenCV); depth stays exact",
     "jpeg_quality": "pass every frame through JPEG at this quality, stored as the decoded PNG (0 = off)",
+    "flight_preset": "flight envelope: default (20-70 m), oblique-photo (50-90 m, 22-45 deg) or nadir-photo "
+                     "(60-110 m, straight down); the photo presets see beyond 100 m: raise --max-depth",
 }
 
 
 def add_arguments(parser) -> None:
     add_dataclass_arguments(parser, RenderConfig, _HELP_TEXTS, choices={
         "scene": list(SCENE_KINDS), "trajectory": list(TRAJECTORY_KINDS), "engine": list(ENGINES),
-        "device": ["auto", "cpu", "gpu"], "camera": list(PRESETS)})
+        "device": ["auto", "cpu", "gpu"], "camera": list(PRESETS), "flight_preset": list(FLIGHT_PRESETS)})
 
 
 def run(args) -> int:

@@ -71,6 +71,17 @@ class MaterialLibrary:
         names = self.variants(kind_name, count)
         return names[int(rng.integers(len(names)))]
 
+    def plain(self, name: str) -> str:
+        """A plain ('solid') material in the base colour of material ``name``, same tile size: the wall
+        between the windows of a façade, for the relief that stands out of it."""
+        plain_name = f"{name}_plain"
+        if plain_name not in self.materials:
+            m = self.materials[name]
+            self.materials[plain_name] = Material(name=plain_name, pattern="solid", base_color=m.base_color,
+                                                  tile_m=m.tile_m, roughness=m.roughness, metallic=m.metallic,
+                                                  params={"grain": 0.08}, seed=int(self.rng.integers(0, 2**31 - 1)))
+        return plain_name
+
     def get(self, name: str) -> Material:
         return self.materials[name]
 

@@ -83,7 +83,7 @@ def _facade(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, poly
     else:
         relief = None
     if relief is not None:
-        asm.add("facade", wall_mat, relief)
+        asm.add("facade", lib.plain(wall_mat), relief)
     if not glazed and storeys >= 3 and storeys <= 12 and rng.random() < 0.35:
         concrete, railing = lib.pick("concrete", rng, 2), lib.pick(str(rng.choice(["metal", "dark_metal"])), rng, 1)
         slabs, rails = balconies(rng, poly, ground_z, wall.tile_m, cols, rows, storeys, rng.uniform(0.2, 0.6),
