@@ -173,3 +173,14 @@ def test_sequence_folders_reads_complete_sequences_of_one_split(tmp_path):
         sequence_folders(tmp_path)
     (tmp_path / MANIFEST).write_text("{not json")
     assert not is_dataset(tmp_path)
+
+
+def test_ray_cluster_too_small_for_one_task_is_refused_before_writing(tmp_path, capsys):
+    pytest.importorskip("ray")
+    plan = tmp_path / "big.toml"
+    plan.write_text(TINY + "\n[resources]\ncpus = 512\n")
+    out = tmp_path / "out"
+    assert main(["dataset", "--plan", str(plan), "--out", str(out), "--ray", "local"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "has 512 CPUs" in err and len(err.splitlines()) == 1
+    assert not out.exists()

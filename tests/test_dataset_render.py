@@ -17,21 +17,17 @@ pytestmark = [pytest.mark.blender, pytest.mark.slow]
 pytest.importorskip("bpy")
 
 TINY = Path(__file__).resolve().parents[1] / "plans" / "tiny.toml"
-SMALL = """
-seeds = [40, 50]
-frames = 2
-[render]
-resolution = "64x48"
-samples = 1
-texture_size = 32
-[world]
-size_m = 400.0
-urban_grid_m = 8.0
-[[groups]]
-scene = "urban"
-trajectory = "flyover"
-count = 2
-"""
+
+
+def small_plan(groups: list[tuple[str, str, int]], seeds=(40, 50), frames: int = 2, extra: str = "") -> str:
+    """A plan of small, coarse worlds at 64x48 with one sample: groups of (scene, trajectory, count)."""
+    text = (f"seeds = [{seeds[0]}, {seeds[1]}]\nframes = {frames}\n"
+            "[render]\nresolution = \"64x48\"\nsamples = 1\ntexture_size = 32\n"
+            "[world]\nsize_m = 400.0\nrural_grid_m = 5.0\nurban_grid_m = 8.0\n" + extra)
+    return text + "".join(f"[[groups]]\nscene = \"{s}\"\ntrajectory = \"{t}\"\ncount = {n}\n" for s, t, n in groups)
+
+
+SMALL = small_plan([("urban", "flyover", 2)])
 
 
 def _checksums(manifest):

@@ -79,10 +79,20 @@ def existing_manifest(root: Path, plan: Plan) -> dict | None:
     return None
 
 
-def still_complete(root: Path, entry: dict) -> bool:
+def _still_complete(root: Path, entry: dict) -> bool:
     folder = root / entry["path"]
     return bool(entry.get("complete")) and (folder / "cameras.json").is_file() and \
         not (folder / INCOMPLETE_MARKER).exists()
+
+
+def resumed_manifest(root: Path, plan: Plan, tasks: list[Task], old: dict | None) -> dict:
+    """A new manifest of the tasks that keeps the entries of sequences a previous run completed."""
+    manifest = new_manifest(plan, tasks)
+    previous = {e["name"]: e for e in (old or {}).get("sequences", [])}
+    for i, entry in enumerate(manifest["sequences"]):
+        if entry["name"] in previous and _still_complete(root, previous[entry["name"]]):
+            manifest["sequences"][i] = previous[entry["name"]]
+    return manifest
 
 
 def default_workers() -> int:
@@ -147,29 +157,26 @@ def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2,
     tasks = plan_tasks(plan)
     check_tasks(plan, tasks, f"plan {plan_path}")
     root = Path(out_dir).resolve()
-    old = existing_manifest(root, plan)
-    root.mkdir(parents=True, exist_ok=True)
-    with folder_lock(root, "scenegen dataset"):
-        atomic_write_bytes(root / PLAN_COPY, plan_path.read_bytes())
-        manifest = new_manifest(plan, tasks)
-        previous = {e["name"]: e for e in (old or {}).get("sequences", [])}
-        for i, entry in enumerate(manifest["sequences"]):
-            if entry["name"] in previous and still_complete(root, previous[entry["name"]]):
-                manifest["sequences"][i] = previous[entry["name"]]
-        write_manifest(root, manifest)
-        done = {e["name"] for e in manifest["sequences"] if e["complete"]}
-        todo = [t for t in tasks if t.name not in done]
-        progress = Progress(len(tasks), sum(t.frames for t in tasks), log, len(done),
-                            sum(t.frames for t in tasks if t.name in done))
-        if not todo:
-            log(f"[dataset] {root}: all {len(tasks)} sequences are complete; nothing to do")
-            return manifest
-        executor = make_executor(root, plan, workers, ray_address)
-        log(f"[dataset] {root}: {len(todo)} of {len(tasks)} sequences to render on {executor.where}"
-            + (f" ({len(done)} already complete)" if done else ""))
-        try:
+    manifest = resumed_manifest(root, plan, tasks, existing_manifest(root, plan))
+    done = {e["name"] for e in manifest["sequences"] if e["complete"]}
+    todo = [t for t in tasks if t.name not in done]
+    progress = Progress(len(tasks), sum(t.frames for t in tasks), log, len(done),
+                        sum(t.frames for t in tasks if t.name in done))
+    # The executor first: a Ray cluster that is not there, or too small for one task, stops the run here.
+    executor = make_executor(root, plan, workers, ray_address) if todo else None
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        with folder_lock(root, "scenegen dataset"):
+            atomic_write_bytes(root / PLAN_COPY, plan_path.read_bytes())
+            write_manifest(root, manifest)
+            if not todo:
+                log(f"[dataset] {root}: all {len(tasks)} sequences are complete; nothing to do")
+                return manifest
+            log(f"[dataset] {root}: {len(todo)} of {len(tasks)} sequences to render on {executor.where}"
+                + (f" ({len(done)} already complete)" if done else ""))
             _run(executor, root, todo, manifest, progress, retries, log)
-        finally:
+    finally:
+        if executor is not None:
             executor.close()
     failed = manifest["failed"]
     if failed:

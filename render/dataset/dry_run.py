@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from render.dataset.build import check_options, check_tasks, default_workers, existing_manifest, still_complete
+from render.dataset.build import check_options, check_tasks, default_workers, existing_manifest, resumed_manifest
 from render.dataset.progress import clock
 from render.dataset.worker import launch
 from scenegen.dataset.plan import load_plan
@@ -66,8 +66,8 @@ def dry_run(plan_path, out_dir, workers=None, ray_address=None, log=print) -> di
     tasks = plan_tasks(plan)
     check_tasks(plan, tasks, f"plan {plan_path}")
     root = Path(out_dir).resolve()
-    old = existing_manifest(root, plan) or {"sequences": []}
-    done = {e["name"] for e in old["sequences"] if still_complete(root, e)}
+    manifest = resumed_manifest(root, plan, tasks, existing_manifest(root, plan))
+    done = {e["name"] for e in manifest["sequences"] if e["complete"]}
     todo = [t for t in tasks if t.name not in done]
     log(f"[dataset] plan {plan.name} ({plan_path}): {len(tasks)} sequences, {sum(t.frames for t in tasks)} frames "
         f"at {plan.render.get('resolution', 'the default resolution')}")

@@ -31,18 +31,25 @@ class RayPool:
             raise UserError("--ray needs the Python package ray, which is not installed; "
                             "run the README's set-up (pip install 'scenegen[cluster]')") from None
         self._ray = ray
+        self._owns = not ray.is_initialized()      # a caller that connected to Ray itself keeps its connection
         try:
-            ray.init(address=address, include_dashboard=False, logging_level=logging.WARNING,
-                     log_to_driver=False)
+            if self._owns:
+                ray.init(address=address, include_dashboard=False, logging_level=logging.WARNING,
+                         log_to_driver=False)
         except ConnectionError as exc:
             raise UserError(f"no Ray cluster found at --ray {address} ({exc}); start one with `ray start --head`, "
                             f"or use --ray local to start Ray inside this command") from None
+        memory = int(resources.memory_gb * 2**30)
+        nodes = [n.get("Resources", {}) for n in ray.nodes() if n.get("Alive")]
+        if not any(r.get("CPU", 0.0) >= resources.cpus and r.get("memory", 0.0) >= memory for r in nodes):
+            self.close()
+            raise UserError(f"no node of the Ray cluster at --ray {address} has {resources.cpus:g} CPUs and "
+                            f"{resources.memory_gb:g} GiB for one task; lower [resources] in the plan or add nodes")
         self.root = root
         self.slots = None
         cpus = ray.cluster_resources().get("CPU", 0.0)
         self.where = f"Ray ({address}, {cpus:g} CPUs, {resources.cpus:g} CPU and {resources.memory_gb:g} GiB per task)"
-        self._remote = ray.remote(num_cpus=resources.cpus, memory=int(resources.memory_gb * 2**30),
-                                  max_retries=0)(_run_on_node)
+        self._remote = ray.remote(num_cpus=resources.cpus, memory=memory, max_retries=0)(_run_on_node)
 
     def parallel_tasks(self, cpus_per_task: float) -> int:
         return max(1, int(self._ray.cluster_resources().get("CPU", 1.0) // cpus_per_task))
@@ -63,4 +70,5 @@ class RayPool:
         return out
 
     def close(self) -> None:
-        self._ray.shutdown()
+        if self._owns:
+            self._ray.shutdown()

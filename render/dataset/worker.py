@@ -36,6 +36,19 @@ def _die_with_parent(parent_pid: int) -> None:
         sys.exit(3)
 
 
+def worker_processes(root: Path) -> list[int]:
+    """Process ids of the workers rendering into the dataset at root on this machine (Linux: from /proc)."""
+    found = []
+    for proc in Path("/proc").iterdir() if Path("/proc").is_dir() else []:
+        try:
+            argv = (proc / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"render.dataset.worker" in argv and str(root).encode() in argv:
+            found.append(int(proc.name))
+    return found
+
+
 def sequence_result(folder: Path) -> dict:
     """What the manifest records of a finished sequence folder."""
     meta = json.loads((folder / "meta.json").read_text())
@@ -84,6 +97,9 @@ def launch(root: Path, task: Task, log_path: Path, result_path: Path) -> dict:
 def main(argv: list[str]) -> int:
     root, result_path, parent = Path(argv[0]), Path(argv[1]), int(argv[2])
     _die_with_parent(parent)
+    # meta.json records the command line of a `scenegen render`; this one (paths, a pid) is not such a
+    # command and would make the files differ from run to run.
+    sys.argv = ["render.dataset.worker"]
     task = Task.from_json(json.loads(sys.stdin.read()))
     try:
         outcome = {"ok": True, "result": run_task(root, task)}

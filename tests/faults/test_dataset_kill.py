@@ -15,35 +15,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from render.dataset.worker import worker_processes
 from scenegen.dataset.manifest import MANIFEST, file_checksums
+from tests.test_dataset_render import small_plan
 
 pytest.importorskip("bpy")
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
-PLAN = """
-seeds = [70, 80]
-frames = 4
-[render]
-resolution = "64x48"
-samples = 1
-texture_size = 32
-[world]
-size_m = 400.0
-rural_grid_m = 5.0
-urban_grid_m = 8.0
-[split]
-train = 0.5
-test = 0.5
-[[groups]]
-scene = "urban"
-trajectory = "flyover"
-count = 3
-[[groups]]
-scene = "rural"
-trajectory = "orbit"
-count = 1
-"""
+PLAN = small_plan([("urban", "flyover", 3), ("rural", "orbit", 1)], seeds=(70, 80), frames=4,
+                  extra="[split]\ntrain = 0.5\ntest = 0.5\n")
 
 
 def _command(plan: Path, out: Path) -> list[str]:
@@ -55,19 +36,6 @@ def _manifest(out: Path) -> dict | None:
         return json.loads((out / MANIFEST).read_text())
     except (OSError, ValueError):
         return None
-
-
-def _workers_of(out: Path) -> list[int]:
-    """Process ids of dataset workers rendering into out."""
-    found = []
-    for proc in Path("/proc").iterdir():
-        try:
-            cmdline = (proc / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if b"render.dataset.worker" in cmdline and str(out).encode() in cmdline:
-            found.append(int(proc.name))
-    return found
 
 
 def _stamps(folder: Path) -> dict[str, tuple[int, int]]:
@@ -109,10 +77,10 @@ def test_killed_dataset_run_resumes_to_the_uninterrupted_result(tmp_path):
     proc.wait()
     proc.stderr.close()
     for _ in range(50):                                                # the workers die with their parent
-        if not _workers_of(out):
+        if not worker_processes(out):
             break
         time.sleep(0.1)
-    assert not _workers_of(out), "a worker outlived the killed dataset run"
+    assert not worker_processes(out), "a worker outlived the killed dataset run"
 
     manifest = _manifest(out)
     assert manifest is not None, "the manifest is not readable after the kill"
