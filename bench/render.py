@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import hashlib
+import io
 import json
 import resource
 import subprocess
@@ -85,8 +86,11 @@ def reference_image(args, engine_name, spec, spec_hash, intr, pose, frame_index,
     finally:
         engine.close()
     print(f"  reference frame ({REFERENCE['samples']} samples) took {time.perf_counter() - t:.1f} s", file=sys.stderr)
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    np.save(cache, image)
+    from scenegen.atomic import atomic_write_bytes
+
+    buffer = io.BytesIO()
+    np.save(buffer, image)
+    atomic_write_bytes(cache, buffer.getvalue())  # a killed benchmark must not leave a half cache file behind
     return image
 
 
