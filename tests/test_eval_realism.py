@@ -78,7 +78,7 @@ def test_identical_sets_give_the_floor_and_a_colour_shift_does_not(sets):
     assert shifted["classifier_accuracy"] > 0.9
     assert abs(shifted["classifier_floor"] - 0.5) < 0.12
     table = shifted["statistics_table"]
-    assert table["colour_lab"]["distance"] > 5 * table["colour_lab"]["floor"]
+    assert table["colour_lab"]["distance"] > 3 * table["colour_lab"]["floor"]
     assert same["statistics_table"]["colour_lab"]["distance"] < 2 * same["statistics_table"]["colour_lab"]["floor"] + 0.02
     for key in ("fwd_std", "classifier_accuracy_std", "fwd_floor_per_seed", "classifier_floor_per_seed"):
         assert key in same

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -63,6 +64,7 @@ def spectrum_figure(stat: dict, path: Path) -> Path:
         axes[0].semilogx(s["freqs"], s["mean_log_power"], style, color=colour, label=label)
         axes[1].plot(_centres(EDGES["spectrum_slope"]), s["hist"], style, color=colour,
                      label=f"{label}: mean {s['mean']:.2f}")
+    axes[0].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     axes[0].set(xlabel="cycles / pixel", ylabel="mean log10 power", title="radially averaged power spectrum")
     axes[1].set(xlabel="slope of log power against log frequency (per crop)", ylabel="share of crops",
                 title="spectrum slope")

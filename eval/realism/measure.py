@@ -1,8 +1,11 @@
 """The realism measurement: both sets at one scale, then per seed FWD and the classifier test next to their floors.
 
-Floors come from the real set alone: its images are split by runs of frames into four folds; folds 0 and 2
-form half A, folds 1 and 3 half B. Every synthetic-vs-real figure is computed at exactly the sample sizes
-of its floor:
+Floors come from the real set alone: its images are split by runs of frames into four folds, which follow
+each other as A-train, A-test, B-train, B-test, A-train, ...: folds 0 and 1 form half A, folds 2 and 3 half
+B. In that order every held-out block has one neighbour of each half among the training blocks, so overlap
+between neighbouring blocks favours neither label (with the order A, B, A, B a held-out A block sits next
+to a B training block, and the floor drops below 0.5). Every synthetic-vs-real figure is computed at
+exactly the sample sizes of its floor:
 - FWD: n synthetic crops against n crops of one real half (the reference), floor: n crops of the other
   half against the same reference (the reference half alternates with the seed);
 - classifier: trained on synthetic vs real crops of some folds and tested on crops of images of the other
@@ -33,6 +36,7 @@ from scenegen.atomic import atomic_write_json
 from scenegen.errors import UserError
 
 REAL_FOLDS = 4
+METHOD_VERSION = 2      # part of the resume fingerprint: raise it when a change alters what a seed computes
 SYNTHETIC_FOLDS = 2
 
 
@@ -98,7 +102,7 @@ def draw_seed_crops(p: Prepared, settings: RealismSettings, s: int) -> tuple[np.
 def seed_result(p: Prepared, settings: RealismSettings, s: int) -> dict:
     """FWD and classifier accuracy (each with its floor) of seed s; the statistics too for seed 0."""
     rng, syn, real = draw_seed_crops(p, settings, s)
-    half_a, half_b = real.in_folds(0, 2), real.in_folds(1, 3)
+    half_a, half_b = real.in_folds(0, 1), real.in_folds(2, 3)
     n = min(len(half_a), len(half_b), len(syn.crops))
     reference, other = (half_b, half_a) if s % 2 == 0 else (half_a, half_b)
     syn_n, ref_n, other_n = (_subsample(x, n, rng) for x in (syn.crops, reference, other))
@@ -106,11 +110,10 @@ def seed_result(p: Prepared, settings: RealismSettings, s: int) -> dict:
     out = {"seed": s, "fwd_crops_per_side": n,
            "fwd": fwd_from_statistics(packet_statistics(syn_n, settings.fwd_level), ref_stats),
            "fwd_floor": fwd_from_statistics(packet_statistics(other_n, settings.fwd_level), ref_stats)}
-    t = s % 2                                         # which folds train this seed
+    t = s % 2                                         # which folds train this seed (they swap with the seed)
     syn_train, syn_test = syn.in_folds(t), syn.in_folds(1 - t)
-    real_train, real_test = real.in_folds(2 * t, 2 * t + 1), real.in_folds(2 - 2 * t, 3 - 2 * t)
-    a_train, b_train = real.in_folds(2 * t), real.in_folds(2 * t + 1)
-    a_test, b_test = real.in_folds(2 - 2 * t), real.in_folds(3 - 2 * t)
+    a_train, a_test, b_train, b_test = real.in_folds(t), real.in_folds(1 - t), real.in_folds(2 + t), real.in_folds(3 - t)
+    real_train, real_test = real.in_folds(t, 2 + t), real.in_folds(1 - t, 3 - t)
     n_train = min(len(syn_train), len(real_train), len(a_train), len(b_train))
     n_test = min(len(syn_test), len(real_test), len(a_test), len(b_test))
     main = two_sample_accuracy(*(_subsample(x, n_train, rng) for x in (syn_train, real_train)),
@@ -129,7 +132,7 @@ def seed_result(p: Prepared, settings: RealismSettings, s: int) -> dict:
 
 def fingerprint(p: Prepared, settings: RealismSettings) -> str:
     """Inputs and settings that change a seed's result (not the number of seeds: more seeds reuse the first)."""
-    d = {"settings": {k: v for k, v in asdict(settings).items() if k != "seeds"}, "synthetic": [str(r.path) for r in p.synthetic_refs],
+    d = {"method": METHOD_VERSION, "settings": {k: v for k, v in asdict(settings).items() if k != "seeds"}, "synthetic": [str(r.path) for r in p.synthetic_refs],
          "real": [str(r.path) for r in p.real_refs], "ppr": p.pixels_per_radian}
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
