@@ -88,12 +88,12 @@ def plan_farmstead(rng: np.random.Generator, yard: Polygon) -> FarmPlan:
         if spot is not None:
             plan.items.append(Footprint(kind, spot[0], float(spot[1]), length, width, spot[2]))
     house = next((i for i in plan.items if i.kind == "house"), None)
-    if house is not None and rng.random() < 0.2:
+    if house is not None and rng.random() < 0.3:
         spot = _place(rng, plan.garden if plan.garden is not None and not plan.garden.is_empty else yard, taken,
                       rng.uniform(6, 9), rng.uniform(3.5, 5), margin=0.8)
         if spot is not None:
             plan.items.append(Footprint("pool", spot[0], float(spot[1]), 0, 0, spot[2]))
-    if rng.random() < 0.35:
+    if rng.random() < 0.5:
         x0, y0, x1, y1 = yard.bounds
         for _ in range(20):
             c = rng.uniform([x0, y0], [x1, y1])

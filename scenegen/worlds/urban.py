@@ -120,6 +120,15 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     central = next(int(i) for i in order if roles[i] == "built")
     outermost = next(int(i) for i in order[::-1] if roles[i] == "built")
 
+    # ---- the park's pond is dug before the ground is cut from the terrain (or the ground would cover it)
+    ponds = {}
+    for i, b in enumerate(blocks):
+        if roles[i] == "park" and r["park"].random() < 0.6:
+            x0, y0, x1, y1 = b[0] + SIDEWALK_M, b[1] + SIDEWALK_M, b[2] - SIDEWALK_M, b[3] - SIDEWALK_M
+            centre = np.array([(x0 + x1) / 2 + (x1 - x0) * 0.25, (y0 + y1) / 2])
+            radius = float(min(x1 - x0, y1 - y0) * 0.12)
+            ponds[i] = (centre, radius, *carve_pond(terrain, r["park"], centre, radius))
+
     # ---- ground labels per quad: road, sidewalk, courtyard / park / square
     qx, qy = terrain.quad_centres()
     label = np.zeros(terrain.quads_shape, dtype=np.int64)           # 0 road
@@ -176,7 +185,7 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     for i, b in enumerate(blocks):
         inner = (b[0] + SIDEWALK_M, b[1] + SIDEWALK_M, b[2] - SIDEWALK_M, b[3] - SIDEWALK_M)
         if roles[i] == "park":
-            _park(asm, lib, r["park"], terrain, inner)
+            _park(asm, lib, r["park"], terrain, inner, ponds.get(i))
             candidates.append(Candidate("tree_group", ((b[0] + b[2]) / 2, (b[1] + b[3]) / 2), "park"))
         elif roles[i] == "square":
             _square(asm, lib, r["park"], terrain, inner)
@@ -327,8 +336,9 @@ def _distance_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndar
     return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
 
 
-def _park(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, inner) -> None:
-    """Trees in groups and alone, two crossing gravel paths and often a pond."""
+def _park(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, inner, pond) -> None:
+    """Trees in groups and alone, two crossing gravel paths, benches, and the pond (centre, radius, outline,
+    level) if the park has one."""
     x0, y0, x1, y1 = inner
     gravel = lib.pick("gravel", rng, 1)
     paths = [np.array([[x0, y0], [x1, y1]]), np.array([[x0, y1], [x1, y0]])]
@@ -339,10 +349,8 @@ def _park(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrai
     pts = jittered_grid(rng, inner, rng.uniform(9.0, 14.0), jitter=0.45)
     clear = (_distance_to_segment(pts, *paths[0]) > 4.0) & (_distance_to_segment(pts, *paths[1]) > 4.0)
     pts = pts[clear & (rng.random(len(pts)) < 0.6)]
-    if rng.random() < 0.6:
-        centre = np.array([(x0 + x1) / 2 + (x1 - x0) * 0.25, (y0 + y1) / 2])
-        radius = float(min(x1 - x0, y1 - y0) * 0.12)
-        outline, level = carve_pond(terrain, rng, centre, radius)
+    if pond is not None:
+        centre, radius, outline, level = pond
         water = lib.pick("water", rng, 1)
         asm.add("water", water, flat_surface(outline, level, lib.get(water).tile_m))
         pts = pts[np.linalg.norm(pts - centre, axis=1) > radius * 1.8]
