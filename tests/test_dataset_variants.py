@@ -9,10 +9,12 @@ import pytest
 from render.config import RenderConfig
 from render.pipeline import prepare
 from scenegen.config import build_dataclass
-from scenegen.dataset.buildings import PART_CATEGORIES, WALL_CATEGORIES, building_sites
+from scenegen.dataset.buildings import WALL_CATEGORIES, building_sites, may_be_building_part
 from scenegen.dataset.plan import load_plan, parse_plan
 from scenegen.dataset.tasks import plan_tasks
 from scenegen.dataset.variants import BuildingRemoval, geometry_hash
+from scenegen.worlds import build_world
+from scenegen.worlds.config import WorldConfig
 
 PLANS = Path(__file__).resolve().parents[1] / "plans"
 
@@ -48,18 +50,37 @@ def test_building_variant_flies_the_same_path_over_other_geometry(tiny_jobs):
     _, before = building_sites(base.spec)
     labels, after = building_sites(fewer.spec)
     assert before >= 4 and after == before - round(0.5 * before)
-    # every roof, chimney, roof box ... still stands on walls: none is left floating where its walls went
-    parts = [i for i, obj in enumerate(fewer.spec.objects) if obj.category in PART_CATEGORIES]
-    assert parts and all((labels[i] >= 0).all() for i in parts)
-    # everything that is not a building is untouched
+    # every roof, chimney, balcony ... left still stands on walls: none floats where its walls went
+    _assert_parts_attached(fewer.spec, labels)
+    # everything free-standing is untouched
     def others(spec):
-        return {o.name: o for o in spec.objects if o.category not in WALL_CATEGORIES + PART_CATEGORIES}
+        return {o.name: o for o in spec.objects if not may_be_building_part(o.category)
+                and o.category not in WALL_CATEGORIES}
     a, b = others(base.spec), others(fewer.spec)
     assert a.keys() == b.keys()
     for name in a:
         np.testing.assert_array_equal(a[name].vertices, b[name].vertices)
     assert fewer.spec.heights.heights.max() <= base.spec.heights.heights.max()
     assert fewer.spec.heights.heights.sum() < base.spec.heights.heights.sum()
+
+
+def _assert_parts_attached(spec, labels) -> None:
+    """Every face of a category that is not free-standing belongs to a building site."""
+    parts = [i for i, obj in enumerate(spec.objects) if may_be_building_part(obj.category)]
+    assert parts
+    for i in parts:
+        category = spec.objects[i].category
+        assert i in labels and (labels[i] >= 0).all(), (
+            f"category {category!r} is neither attached to walls nor free-standing: if the generators now make "
+            f"it stand on its own, add it to FREE_STANDING_CATEGORIES in scenegen/dataset/buildings.py")
+
+
+def test_every_building_part_the_generators_make_is_found(tiny_jobs):
+    spec = tiny_jobs["base"].spec
+    _assert_parts_attached(spec, building_sites(spec)[0])
+    for seed in (3, 4):
+        rural = build_world("rural", seed, WorldConfig())
+        _assert_parts_attached(rural, building_sites(rural)[0])
 
 
 def test_building_removal_is_seeded(tiny_jobs):
@@ -78,7 +99,7 @@ def test_rural_farm_buildings_are_removed_whole(tmp_path):
     base, gone = (_job(t, tmp_path) for t in plan_tasks(plan))
     _, n = building_sites(base.spec)
     assert n >= 2
-    assert not any(o.category in WALL_CATEGORIES + PART_CATEGORIES for o in gone.spec.objects)
+    assert not any(o.category in WALL_CATEGORIES or may_be_building_part(o.category) for o in gone.spec.objects)
 
 
 @pytest.mark.parametrize("changes, check", [
@@ -90,9 +111,6 @@ def test_rural_farm_buildings_are_removed_whole(tmp_path):
      lambda s: s.sun.azimuth_deg == 90.0 and s.sun.elevation_deg == 30.0),
 ])
 def test_weather_changes_happen_and_leave_the_layout(changes, check):
-    from scenegen.worlds import build_world
-    from scenegen.worlds.config import WorldConfig
-
     plan = parse_plan({"seeds": [0, 10], "render": {}, "world": {"size_m": 400.0, "urban_grid_m": 8.0},
                        "groups": [{"scene": "urban", "trajectory": "orbit", "count": 2}],
                        "variants": [{"name": "v"} | changes]}, "plan test")

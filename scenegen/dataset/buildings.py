@@ -6,12 +6,13 @@ so buildings are found again from the geometry:
 - each connected part of a wall object (category ``building``) is a wall ring; its footprint is the
   convex hull of its vertices seen from above; rings whose footprints mostly overlap (a courtyard's
   inner and outer walls) are one site;
-- a connected part of a building-part object (roof, chimney, door, ...: PART_CATEGORIES) that lies
-  within the footprint of a site (widened by the eaves) and rises above its base belongs to it; one
-  that spans several sites (a roof over two wall rings) joins them into one.
-Trees, cars and the ground are never parts of a building, even where they stand in a courtyard, so a
-removed building leaves an empty lot. A new kind of building part in the generators belongs in
-PART_CATEGORIES (or it stays behind, floating, in the variants that remove buildings).
+- a connected part of any other object, unless its category is free-standing (ground, trees, cars,
+  street furniture, ...: FREE_STANDING_CATEGORIES), that lies within the footprint of a site (widened
+  by the eaves) and rises above its base belongs to it: roofs, parapets, dormers, chimneys, balconies,
+  facade relief, shopfronts, awnings, whatever the generators add. One that spans several sites (a roof
+  over two wall rings) joins them into one.
+Free-standing things stay even where they stand in a courtyard, and the ground reaches beyond every
+footprint, so a removed building leaves an empty lot.
 """
 
 from __future__ import annotations
@@ -27,11 +28,17 @@ from scenegen.spec import MeshObject, SceneSpec
 from scenegen.worlds.heights import height_grid
 
 WALL_CATEGORIES = ("building",)
-PART_CATEGORIES = ("roof", "roof_clutter", "chimney", "gutter", "door", "window", "balcony", "solar_panel",
-                   "antenna", "awning")
-EAVES_M = 1.5               # a part this far outside the walls' footprint still belongs to them
+FREE_STANDING_CATEGORIES = ("ground", "road", "sidewalk", "kerb", "park", "path", "water", "marking", "track",
+                            "tramline", "tyre_track", "wet_patch", "field", "crop", "hedge", "fence", "tree",
+                            "wall", "pool", "power_pole", "power_line", "car", "vehicle", "prop", "street_light",
+                            "street_furniture", "horizon")
+EAVES_M = 3.0               # a part this far outside the walls' footprint still belongs to them (awnings)
 ABOVE_BASE_M = 0.3          # a part must rise this far above the walls' base (flat ground patches do not)
 _SAME_SITE_OVERLAP = 0.5    # footprints overlapping by this share of the smaller one are one site
+
+
+def may_be_building_part(category: str) -> bool:
+    return category not in WALL_CATEGORIES and category not in FREE_STANDING_CATEGORIES
 
 
 def connected_parts(obj: MeshObject) -> tuple[np.ndarray, np.ndarray, int]:
@@ -101,7 +108,7 @@ def building_sites(spec: SceneSpec) -> tuple[dict[int, np.ndarray], int]:
     base = np.asarray(base)
     attached: dict[int, tuple[np.ndarray, dict[int, int]]] = {}      # object -> (face parts, part -> ring)
     for i, obj in enumerate(spec.objects):
-        if obj.category not in PART_CATEGORIES or not len(obj.faces):
+        if not may_be_building_part(obj.category) or not len(obj.faces):
             continue
         vertex_part, face_part, n = connected_parts(obj)
         low, high = _part_bounds(obj.vertices, vertex_part, n)
