@@ -11,6 +11,10 @@ blended in per vertex: a Material may name a ``blend_with`` partner and a MeshOb
 ``weights`` (one per vertex, 0 = its own material, 1 = the partner), interpolated across each face.
 Both engines mix the two BSDFs by that weight (Cycles: Mix Shader on a point attribute; Mitsuba:
 blendbsdf on a mesh attribute), so the variation needs no texture larger than one tile.
+
+A MeshObject may also carry shading ``normals`` (one unit vector per vertex): rounded things built of
+flat facets (leaf clusters, bushes) are then shaded smooth by both engines; the geometry, and so the
+depth, stays the facets'.
 """
 
 from __future__ import annotations
@@ -78,6 +82,7 @@ class MeshObject:
     uvs: (N, 2) float32 texture coordinates in tiles (vertices are duplicated where UVs are discontinuous).
     weights: (N,) float32 in [0, 1] or None: per vertex, the share of the material's ``blend_with``
     partner (None = 0 everywhere).
+    normals: (N, 3) float32 unit shading normals or None (the engines' own: flat or smoothed by angle).
     """
 
     name: str
@@ -87,6 +92,7 @@ class MeshObject:
     faces: np.ndarray
     uvs: np.ndarray
     weights: np.ndarray | None = None
+    normals: np.ndarray | None = None
 
     def __post_init__(self):
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
@@ -100,6 +106,12 @@ class MeshObject:
                 raise ValueError(f"mesh {self.name!r}: {len(self.weights)} weights for {len(self.vertices)} vertices")
             if not np.all((self.weights >= 0.0) & (self.weights <= 1.0)):
                 raise ValueError(f"mesh {self.name!r}: blend weights must lie in [0, 1]")
+        if self.normals is not None:
+            self.normals = np.ascontiguousarray(self.normals, dtype=np.float32).reshape(-1, 3)
+            if len(self.normals) != len(self.vertices):
+                raise ValueError(f"mesh {self.name!r}: {len(self.normals)} normals for {len(self.vertices)} vertices")
+            if not np.allclose(np.linalg.norm(self.normals, axis=1), 1.0, atol=1e-3):
+                raise ValueError(f"mesh {self.name!r}: shading normals must be unit vectors")
         if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
             raise ValueError(f"mesh {self.name!r}: face index out of range")
 
@@ -243,7 +255,7 @@ class SceneSpec:
             "poi_kind": self.poi_kind,
             "materials": {k: _material_to_json(m) for k, m in sorted(self.materials.items())},
             "objects": [{"name": o.name, "category": o.category, "material": o.material,
-                         "weights": o.weights is not None} for o in self.objects],
+                         "weights": o.weights is not None, "normals": o.normals is not None} for o in self.objects],
             "sun": dataclasses.asdict(self.sun),
             "sky": dataclasses.asdict(self.sky),
             "weather": dataclasses.asdict(self.weather),
@@ -260,6 +272,8 @@ class SceneSpec:
             arrays[f"obj{i:05d}_uvs"] = o.uvs
             if o.weights is not None:
                 arrays[f"obj{i:05d}_weights"] = o.weights
+            if o.normals is not None:
+                arrays[f"obj{i:05d}_normals"] = o.normals
         for i, p in enumerate(self.flight_paths):
             arrays[f"path{i:04d}"] = np.asarray(p, dtype=np.float64)
         return arrays
@@ -286,7 +300,8 @@ class SceneSpec:
             arrays = {k: npz[k] for k in npz.files}
         objects = [
             MeshObject(o["name"], o["category"], o["material"], arrays[f"obj{i:05d}_vertices"],
-                       arrays[f"obj{i:05d}_faces"], arrays[f"obj{i:05d}_uvs"], arrays.get(f"obj{i:05d}_weights"))
+                       arrays[f"obj{i:05d}_faces"], arrays[f"obj{i:05d}_uvs"], arrays.get(f"obj{i:05d}_weights"),
+                       arrays.get(f"obj{i:05d}_normals"))
             for i, o in enumerate(header["objects"])
         ]
         h = header["heights"]

@@ -43,7 +43,12 @@ def create_mesh_object(scene, obj: MeshObject, material):
     mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * n_faces, 3, dtype=np.int32))
     uv_layer = mesh.uv_layers.new(name="UVMap")
     uv_layer.data.foreach_set("uv", obj.uvs[corners].astype(np.float32).ravel())
-    mesh.polygons.foreach_set("use_smooth", smooth_face_flags(obj.vertices, obj.faces))
+    if obj.normals is not None:
+        # the SceneSpec's shading normals, as custom normals (the facets stay where they are)
+        mesh.polygons.foreach_set("use_smooth", np.ones(n_faces, dtype=bool))
+        mesh.normals_split_custom_set_from_vertices(obj.normals)
+    else:
+        mesh.polygons.foreach_set("use_smooth", smooth_face_flags(obj.vertices, obj.faces))
     if obj.weights is not None:
         from render.blender.materials import BLEND_ATTRIBUTE
 

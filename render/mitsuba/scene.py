@@ -18,6 +18,7 @@ import mitsuba as mi
 from render.mitsuba.camera import principal_point_offsets, sensor_fov_x_deg
 from scenegen.camera import Intrinsics
 from scenegen.spec import Material, MeshObject, SceneSpec, Sky, Sun
+from scenegen.worlds.shapes import vertex_normals as area_weighted_normals
 
 TextureBaker = Callable[[Material, int], np.ndarray]
 NEAR_CLIP_M = 0.01
@@ -36,6 +37,14 @@ def merge_objects(objects: list[MeshObject]) -> tuple[np.ndarray, np.ndarray, np
     return vertices, faces.astype(np.uint32), uvs
 
 
+def vertex_normals(obj: MeshObject) -> np.ndarray:
+    """The object's shading normals, or its area-weighted vertex normals (the face normal for faceted
+    meshes, whose vertices belong to one face each): (N, 3) float32."""
+    if obj.normals is not None:
+        return obj.normals
+    return area_weighted_normals(obj.vertices, obj.faces).astype(np.float32)
+
+
 def merged_weights(objects: list[MeshObject]) -> np.ndarray:
     """The objects' vertex blend weights in merge_objects' vertex order, 0 for objects without: (N,) float32."""
     return np.concatenate([o.weights if o.weights is not None else np.zeros(len(o.vertices), np.float32)
@@ -43,17 +52,21 @@ def merged_weights(objects: list[MeshObject]) -> np.ndarray:
 
 
 def mesh_from_arrays(name: str, vertices: np.ndarray, faces: np.ndarray, uvs: np.ndarray, bsdf,
-                     weights: np.ndarray | None = None) -> "mi.Mesh":
-    """A Mitsuba mesh filled from arrays (no files), with the given BSDF and optional vertex blend weights."""
+                     weights: np.ndarray | None = None, normals: np.ndarray | None = None) -> "mi.Mesh":
+    """A Mitsuba mesh filled from arrays (no files), with the given BSDF, optional vertex blend weights and
+    optional shading normals (without: flat shading)."""
     props = mi.Properties()
     props["bsdf"] = bsdf
-    mesh = mi.Mesh(name, len(vertices), len(faces), props, has_vertex_normals=False, has_vertex_texcoords=True)
+    mesh = mi.Mesh(name, len(vertices), len(faces), props, has_vertex_normals=normals is not None,
+                   has_vertex_texcoords=True)
     if weights is not None:
         mesh.add_attribute(BLEND_ATTRIBUTE, 1, np.ascontiguousarray(weights, dtype=np.float32).tolist())
     params = mi.traverse(mesh)
     # The buffers' own types: mi.Float in the llvm variants, a dynamic scalar array in scalar_rgb.
-    for key, array, dtype in (("vertex_positions", vertices, np.float32), ("faces", faces, np.uint32),
-                              ("vertex_texcoords", uvs, np.float32)):
+    buffers = [("vertex_positions", vertices, np.float32), ("faces", faces, np.uint32), ("vertex_texcoords", uvs, np.float32)]
+    if normals is not None:
+        buffers.append(("vertex_normals", normals, np.float32))
+    for key, array, dtype in buffers:
         params[key] = type(params[key])(np.ascontiguousarray(array, dtype=dtype).ravel())
     params.update()
     return mesh
@@ -166,7 +179,9 @@ def scene_dict(spec: SceneSpec, intr: Intrinsics, samples: int, texture_size: in
         bsdf = mi.load_dict(bsdf_dict(material, baked(mat_name), partner, baked(partner.name) if partner else None))
         vertices, faces, uvs = merge_objects(objects)
         weights = merged_weights(objects) if partner is not None else None
-        scene[f"mesh_{i:04d}"] = mesh_from_arrays(f"mesh_{mat_name}", vertices, faces, uvs, bsdf, weights)
+        # shading normals where an object has them (the rest of the group: its own vertex normals)
+        normals = np.concatenate([vertex_normals(o) for o in objects]) if any(o.normals is not None for o in objects) else None
+        scene[f"mesh_{i:04d}"] = mesh_from_arrays(f"mesh_{mat_name}", vertices, faces, uvs, bsdf, weights, normals)
     scene["sun"] = sun_dict(spec.sun)
     scene["sky"] = sky_dict(spec.sky, spec.sun)
     scene[RGB_SENSOR] = sensor_dict(intr, "gaussian", {"type": "independent", "sample_count": max(int(samples), 1)})

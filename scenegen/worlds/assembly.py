@@ -32,5 +32,6 @@ class Assembler:
             part = concat_parts(parts)
             if not np.all(np.isfinite(part.vertices)) or not np.all(np.isfinite(part.uvs)):
                 raise ValueError(f"object {key!r} has non-finite coordinates")
-            out.append(MeshObject(key, category, material, part.vertices, part.faces, part.uvs, part.weights))
+            out.append(MeshObject(key, category, material, part.vertices, part.faces, part.uvs, part.weights,
+                                  part.normals))
         return out

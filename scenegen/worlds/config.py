@@ -24,16 +24,18 @@ class WorldConfig:
     sun_elevation_deg: list[float] = _range(25.0, 70.0)
     sun_azimuth_deg: list[float] = _range(0.0, 360.0)
     overcast_probability: float = 0.25
-    haze_probability: float = 0.4
+    haze_probability: float = 0.8
     rain_probability: float = 0.1
-    haze_distance_m: list[float] = _range(300.0, 2000.0)
+    haze_distance_m: list[float] = _range(1500.0, 6000.0)   # 1/e distance: visibility about 3x this
 
     # rural
     rural_relief_m: list[float] = _range(6.0, 35.0)      # peak-to-peak terrain height
     field_size_m: list[float] = _range(45.0, 150.0)
     farmsteads: list[int] = _range(1, 3)
     ponds: list[int] = _range(1, 3)
-    woodland_fraction: list[float] = _range(0.08, 0.3)   # share of fields that are woods
+    woodland_fraction: list[float] = _range(0.05, 0.25)  # share of fields that are woods (arable land)
+    pasture_probability: float = 0.3     # grassland, woods on a quarter to two fifths, scattered farms
+    woodland_probability: float = 0.2    # mostly wooded, with grass clearings
     copses: list[int] = _range(4, 10)                    # small clusters of trees on meadows
     single_trees: list[int] = _range(20, 60)
 
@@ -51,9 +53,12 @@ class WorldConfig:
             if isinstance(value, list):
                 if len(value) != 2 or value[0] > value[1]:
                     raise UserError(f"world setting {f.name} = {value} must be a range [low, high] with low <= high")
-        for name in ("overcast_probability", "haze_probability", "rain_probability", "parked_car_probability"):
+        for name in ("overcast_probability", "haze_probability", "rain_probability", "parked_car_probability",
+                     "pasture_probability", "woodland_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise UserError(f"world setting {name} = {getattr(self, name)} must be a probability in [0, 1]")
+        if self.pasture_probability + self.woodland_probability > 1.0:
+            raise UserError("world settings pasture_probability + woodland_probability must not exceed 1")
         if self.size_m < 400.0:
             raise UserError(f"world setting size_m = {self.size_m} is too small; use at least 400 m")
         if not 0.0 < self.height_cell_m <= 2.0:

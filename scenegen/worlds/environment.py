@@ -21,9 +21,9 @@ def draw_environment(rng: np.random.Generator, cfg: WorldConfig) -> tuple[Sun, S
     overcast = rain or bool(u_overcast < cfg.overcast_probability)
     hazy = rain or bool(u_haze < cfg.haze_probability)
     if rain:
-        # rain brings mist: the nearer part of the haze range
+        # rain brings mist: a quarter of the nearer end of the haze range
         low, high = cfg.haze_distance_m
-        haze_distance = low + (haze_distance - low) * 0.35
+        haze_distance = 0.25 * (low + (haze_distance - low) * 0.35)
 
     # a low sun is redder and weaker
     warmth = float(np.clip((35.0 - elevation) / 30.0, 0.0, 1.0))

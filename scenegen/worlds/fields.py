@@ -19,7 +19,10 @@ from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 
 CROPS = ("wheat", "ploughed", "green_crop", "rapeseed", "stubble", "meadow", "grass", "hay_meadow", "maize", "orchard")
-CROP_WEIGHTS = np.array([3, 2, 2, 1, 2, 3, 3, 2, 1.5, 0.6], dtype=np.float64)
+# how often each crop is sown, per landscape: arable farmland, or grassland (pasture and woodland clearings)
+CROP_WEIGHTS = {"arable": np.array([3, 2, 2, 1, 2, 3, 3, 2, 1.5, 0.6], dtype=np.float64),
+                "grassland": np.array([0.4, 0.2, 0.2, 0.0, 0.3, 4, 4, 3, 0.4, 0.4], dtype=np.float64)}
+LANDSCAPES = ("arable", "pasture", "woodland")
 # (low, high) share of a field covered by its partner material, per crop
 COVERAGE = {"wheat": (0.05, 0.35), "ploughed": (0.05, 0.4), "green_crop": (0.05, 0.3), "rapeseed": (0.03, 0.2),
             "stubble": (0.1, 0.5), "meadow": (0.1, 0.5), "grass": (0.05, 0.45), "hay_meadow": (0.05, 0.35),
@@ -29,8 +32,15 @@ TRAMLINE_CROPS = ("wheat", "green_crop", "rapeseed", "stubble")
 TYRE_TRACK_CROPS = ("meadow", "grass", "hay_meadow", "stubble", "ploughed")
 
 
-def choose_crop(rng: np.random.Generator) -> str:
-    return CROPS[int(rng.choice(len(CROPS), p=CROP_WEIGHTS / CROP_WEIGHTS.sum()))]
+def choose_landscape(rng: np.random.Generator, pasture_probability: float, woodland_probability: float) -> str:
+    """'arable', 'pasture' or 'woodland' (one draw, whatever the probabilities)."""
+    u = rng.random()
+    return "woodland" if u < woodland_probability else "pasture" if u < woodland_probability + pasture_probability else "arable"
+
+
+def choose_crop(rng: np.random.Generator, landscape: str) -> str:
+    weights = CROP_WEIGHTS["arable" if landscape == "arable" else "grassland"]
+    return CROPS[int(rng.choice(len(CROPS), p=weights / weights.sum()))]
 
 
 def add_field(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain,

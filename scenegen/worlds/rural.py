@@ -13,7 +13,7 @@ from scenegen.worlds.buildings import flat_surface
 from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.environment import draw_environment
 from scenegen.worlds.farmstead import FarmPlan, build_farmstead, plan_farmstead
-from scenegen.worlds.fields import add_field, choose_crop
+from scenegen.worlds.fields import add_field, choose_crop, choose_landscape
 from scenegen.worlds.ground import GroundVariation, wandering_path, worn_strip
 from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.infrastructure import power_line
@@ -35,6 +35,7 @@ TRACK_LIFT_M = 0.06
 POI_REACH_M = 100.0
 LOD_DISTANCE_M = 220.0          # trees farther than this from the point of interest get fewer leaf clusters
 GRASSLAND = ("meadow", "grass", "hay_meadow")
+WOODLAND_SHARE = {"pasture": (0.25, 0.4), "woodland": (0.45, 0.65)}     # arable: WorldConfig.woodland_fraction
 # blend weights across a farm track, right edge to left edge: grass on the verges and on the middle strip
 TRACK_PROFILE = np.array([1.0, 0.55, 0.1, 0.0, 0.75, 0.0, 0.1, 0.55, 1.0])
 PATH_PROFILE = np.array([1.0, 0.35, 0.0, 0.0, 0.35, 1.0])
@@ -111,7 +112,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     for yard in yards:
         ybx0, yby0, ybx1, yby1 = yard.bounds
         yard_mask |= (qx >= ybx0) & (qx < ybx1) & (qy >= yby0) & (qy < yby1)
-    woodland_share = float(r["woods"].uniform(*cfg.woodland_fraction))
+    landscape = choose_landscape(r["woods"], cfg.pasture_probability, cfg.woodland_probability)
+    woodland_share = float(r["woods"].uniform(*WOODLAND_SHARE.get(landscape, cfg.woodland_fraction)))
     free = [i for i, p in enumerate(pieces) if not any(box(*p).intersects(y) for y in yards)]
     n_woods = min(len(free), max(1, int(round(woodland_share * len(pieces)))))
     wooded = set(int(i) for i in r["woods"].choice(free, size=n_woods, replace=False)) if free else set()
@@ -129,7 +131,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
             centre = ((x0 + x1) / 2, (y0 + y1) / 2)
             candidates.append(Candidate("tree_group", centre, "woodlot"))
             continue
-        crops[i] = choose_crop(r["fields"])
+        crops[i] = choose_crop(r["fields"], landscape)
         add_field(asm, lib, r["fields"], terrain, variation, i, rect, mask, crops[i])
 
     # ---- the farm yards' ground: lawn in the garden, sand in the paddock, gravel elsewhere

@@ -24,6 +24,7 @@ class Part:
     faces: np.ndarray
     uvs: np.ndarray
     weights: np.ndarray | None = None
+    normals: np.ndarray | None = None        # (N, 3) unit shading normals (scenegen.spec)
 
     @staticmethod
     def empty() -> "Part":
@@ -35,21 +36,36 @@ class Part:
     def with_weights(self, weights) -> "Part":
         """The same mesh with blend weights (N,) (a scalar for all vertices), clipped to [0, 1]."""
         w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (len(self.vertices),))
-        return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0))
+        return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0), self.normals)
 
 
 def concat_parts(parts: list[Part]) -> Part:
-    """All parts as one, face indices shifted; weights kept (0 for parts without) if any part has them."""
+    """All parts as one, face indices shifted; weights (0 for parts without) and shading normals (a part's
+    own vertex normals where it has none) kept if any part has them."""
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         return Part.empty()
     offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
-    weights = None
+    weights = normals = None
     if any(p.weights is not None for p in parts):
         weights = np.concatenate([p.weights if p.weights is not None else np.zeros(len(p.vertices)) for p in parts])
+    if any(p.normals is not None for p in parts):
+        normals = np.concatenate([p.normals if p.normals is not None else vertex_normals(p.vertices, p.faces)
+                                  for p in parts])
     return Part(np.concatenate([p.vertices for p in parts]),
                 np.concatenate([p.faces + o for p, o in zip(parts, offsets)]),
-                np.concatenate([p.uvs for p in parts]), weights)
+                np.concatenate([p.uvs for p in parts]), weights, normals)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals (N, 3); for a faceted mesh (each vertex in one face) the face normals."""
+    tri = vertices[faces]
+    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n = np.zeros(vertices.shape, dtype=np.float64)
+    for k in range(3):
+        np.add.at(n, faces[:, k], face_n)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return n / np.where(length > 0, length, 1.0)
 
 
 def face_normals(tri: np.ndarray) -> np.ndarray:
@@ -58,12 +74,13 @@ def face_normals(tri: np.ndarray) -> np.ndarray:
 
 
 def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: float | np.ndarray = 0.0,
-            min_area: float = 1e-6, weights: np.ndarray | None = None) -> Part:
+            min_area: float = 1e-6, weights: np.ndarray | None = None, normals: np.ndarray | None = None) -> Part:
     """Unshare vertices per face and project UVs onto each face's plane (see module docstring).
 
     vertices: (V, 3) or (B, V, 3) for B instances of one template; faces: (F, 3) template faces.
     v_origin: z (scalar or (B,)) where v = 0 on vertical faces (e.g. the ground level of a building).
-    weights: blend weights broadcastable to (B, V) (per instance: (B, 1)), carried to the new vertices.
+    weights: blend weights broadcastable to (B, V) (per instance: (B, 1)), carried to the new vertices;
+    normals: shading normals (B, V, 3), likewise.
     Faces with area below min_area (m²) are dropped.
     """
     vertices = np.asarray(vertices, dtype=np.float64)
@@ -74,6 +91,9 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     if weights is not None:
         w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, vertices.shape[1]))
         corner_weights = w[:, faces].reshape(-1, 3)
+    corner_normals = None
+    if normals is not None:
+        corner_normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), vertices.shape)[:, faces].reshape(-1, 3, 3)
     tri = vertices[:, faces]                                   # (B, F, 3, 3)
     origin = np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,))
     origin = np.repeat(origin, len(faces))
@@ -84,6 +104,8 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
     if corner_weights is not None:
         corner_weights = np.clip(corner_weights[keep].reshape(-1), 0.0, 1.0)
+    if corner_normals is not None:
+        corner_normals = corner_normals[keep].reshape(-1, 3)
     n = n / area2[:, None]
     flat = np.abs(n[:, 2]) > 0.95
     t = np.stack([-n[:, 1], n[:, 0], np.zeros(len(n))], axis=1)
@@ -94,7 +116,8 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     u = np.einsum("mkc,mc->mk", shifted, t)
     v = np.einsum("mkc,mc->mk", shifted, b)
     uvs = np.stack([u, v], axis=-1).reshape(-1, 2) / tile_m
-    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights)
+    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights,
+                corner_normals)
 
 
 # ------------------------------------------------------------------ templates (shared vertices)
@@ -236,11 +259,18 @@ def lumpy_spheres(rng: np.random.Generator, centre, radii, tile_m: float, level:
     local[..., 2] = np.where(local[..., 2] < 0, local[..., 2] * flatten, local[..., 2])
     yaw = rng.uniform(0, 2 * np.pi, n)
     c, s_ = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    scaled = local * np.asarray(radii, dtype=np.float64)[:, None, :]
+    radii = np.asarray(radii, dtype=np.float64)
+    scaled = local * radii[:, None, :]
     x = c * scaled[..., 0] - s_ * scaled[..., 1]
     y = s_ * scaled[..., 0] + c * scaled[..., 1]
     verts = np.stack([x, y, scaled[..., 2]], axis=-1) + centre[:, None, :]
-    return faceted(verts, f, tile_m, weights=weights)
+    # shading normals of the smooth ellipsoid (not of the bumps): a cluster is lit as a rounded clump
+    grad = v[None] / radii[:, None, :]
+    nx = c * grad[..., 0] - s_ * grad[..., 1]
+    ny = s_ * grad[..., 0] + c * grad[..., 1]
+    normals = np.stack([nx, ny, grad[..., 2]], axis=-1)
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    return faceted(verts, f, tile_m, weights=weights, normals=normals)
 
 
 def tubes(p0: np.ndarray, p1: np.ndarray, r0, r1, sides: int, tile_m: float, weights=None) -> Part:

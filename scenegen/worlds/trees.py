@@ -36,18 +36,20 @@ class Species:
     clusters: int                         # leaf clusters per crown (tiers for conifers)
     cluster_size: float                   # cluster radius / crown radius
     branches: int                         # visible branches from the trunk to clusters
+    cluster_level: int = 1                # icosphere subdivision of a cluster: 0 = 20 faces, 1 = 80
 
 
 SPECIES: dict[str, Species] = {
-    "oak": Species("broadleaf", "leaves", "bark", (14.0, 22.0), (0.75, 1.0), 0.28, 7, 0.48, 5),
-    "beech": Species("broadleaf", "leaves", "bark", (18.0, 28.0), (0.55, 0.7), 0.3, 6, 0.46, 4),
-    "maple": Species("broadleaf", "leaves", "bark", (12.0, 18.0), (0.6, 0.8), 0.25, 6, 0.48, 4),
-    "birch": Species("broadleaf", "leaves", "birch_bark", (12.0, 18.0), (0.3, 0.42), 0.35, 5, 0.46, 3),
-    "fruit": Species("broadleaf", "leaves", "bark", (3.5, 5.0), (0.8, 1.0), 0.3, 5, 0.5, 3),
-    "poplar": Species("columnar", "leaves", "bark", (18.0, 26.0), (0.18, 0.25), 0.12, 7, 0.6, 0),
+    # many small clusters (icosahedra, shaded smooth by their normals) read as a crown with clumps and gaps
+    "oak": Species("broadleaf", "leaves", "bark", (14.0, 22.0), (0.75, 1.0), 0.28, 16, 0.37, 6, 0),
+    "beech": Species("broadleaf", "leaves", "bark", (18.0, 28.0), (0.55, 0.7), 0.3, 14, 0.35, 5, 0),
+    "maple": Species("broadleaf", "leaves", "bark", (12.0, 18.0), (0.6, 0.8), 0.25, 13, 0.37, 5, 0),
+    "birch": Species("broadleaf", "leaves", "birch_bark", (12.0, 18.0), (0.3, 0.42), 0.35, 11, 0.36, 4, 0),
+    "fruit": Species("broadleaf", "leaves", "bark", (3.5, 5.0), (0.8, 1.0), 0.3, 8, 0.42, 3, 0),
+    "poplar": Species("columnar", "leaves", "bark", (18.0, 26.0), (0.18, 0.25), 0.12, 10, 0.55, 0, 0),
     "conifer": Species("conifer", "needles", "bark", (14.0, 24.0), (0.3, 0.4), 0.1, 7, 0.0, 0),
-    "pine": Species("pine", "needles", "bark", (15.0, 22.0), (0.3, 0.4), 0.62, 5, 0.42, 3),
-    "bush": Species("bush", "hedge", "bark", (1.2, 3.0), (1.1, 1.6), 0.0, 4, 0.55, 0),
+    "pine": Species("pine", "needles", "bark", (15.0, 22.0), (0.3, 0.4), 0.62, 7, 0.4, 4, 0),
+    "bush": Species("bush", "hedge", "bark", (1.2, 3.0), (1.1, 1.6), 0.0, 6, 0.48, 0, 0),
 }
 
 
@@ -94,7 +96,7 @@ def build_trees(rng: np.random.Generator, species: Species, xy: np.ndarray, grou
         z_frac = (cluster_centres[..., 2] - centre[:, None, 2]) / (0.5 * crown_h[:, None])     # -1 bottom .. 1 top
         weights = np.clip(hue[:, None] + 0.2 * z_frac, 0.0, 1.0)
         crowns = lumpy_spheres(rng, cluster_centres.reshape(-1, 3), cluster_radii.reshape(-1, 3), foliage_tile,
-                               level=1, roughness=0.3, flatten=0.7, weights=weights.reshape(-1, 1))
+                               level=species.cluster_level, roughness=0.3, flatten=0.7, weights=weights.reshape(-1, 1))
         tops = cluster_centres
     wood = [] if species.form == "bush" else [_trunks(xy, ground, base, crown_h, trunk_r, species, bark_tile)]
     if species.branches and species.form != "bush":

@@ -72,7 +72,7 @@ def add_hedge(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, te
     g = terrain.height_at(xy)
     radii = np.c_[0.5 * width * swell, 0.5 * width * swell, 0.55 * h]
     material = lib.pick("hedge", rng)
-    part = lumpy_spheres(rng, np.c_[xy, g + 0.45 * h], radii, lib.get(material).tile_m, level=1, roughness=0.25,
+    part = lumpy_spheres(rng, np.c_[xy, g + 0.45 * h], radii, lib.get(material).tile_m, level=0, roughness=0.2,
                          flatten=1.0, weights=rng.random((n, 1)) * 0.6)
     asm.add("hedge", material, part)
     return xy

@@ -54,7 +54,7 @@ def woodlot(rng: np.random.Generator, rect) -> Trees:
         species = np.where(rng.random(len(pts)) < 0.7, "conifer", "pine")
         age = np.full(len(pts), rng.uniform(0.45, 0.95)) * rng.uniform(0.9, 1.1, len(pts))
     else:
-        spacing = rng.uniform(8.0, 11.0)
+        spacing = rng.uniform(7.0, 9.5)
         pts = jittered_grid(rng, rect, spacing, jitter=0.45)
         pool = BROADLEAF if style == "broadleaf" else BROADLEAF + ("conifer", "pine")
         weights = rng.dirichlet(np.ones(len(pool)) * 0.8)
