@@ -74,3 +74,55 @@ def test_mitsuba_blends_by_the_vertex_weights():
         _check(engine.render(POSE).rgb_linear)
     finally:
         engine.close()
+
+
+def _normals_object(with_normals: bool) -> MeshObject:
+    corners = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0]])
+    n = np.array([[-0.6, 0.0, 0.8], [0.6, 0.0, 0.8], [0.0, 0.6, 0.8]])
+    return MeshObject("tri", "tree", "red", corners, [[0, 1, 2]], corners[:, :2], normals=n if with_normals else None)
+
+
+def test_shading_normals_round_trip_and_are_checked(tmp_path):
+    spec = blended_spec()
+    spec.objects.append(_normals_object(True))
+    spec.save(tmp_path / "n")
+    back = SceneSpec.load(tmp_path / "n")
+    assert np.allclose(back.objects[1].normals, spec.objects[1].normals) and back.objects[0].normals is None
+    with pytest.raises(ValueError, match="unit"):
+        MeshObject("q", "g", "m", np.zeros((3, 3)), [[0, 1, 2]], np.zeros((3, 2)), normals=np.ones((3, 3)))
+
+
+@pytest.mark.blender
+def test_cycles_mesh_takes_the_shading_normals():
+    pytest.importorskip("bpy")
+    import bpy
+
+    from render.blender.meshes import create_mesh_object
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    material = bpy.data.materials.new("red")
+    smooth = create_mesh_object(bpy.context.scene, _normals_object(True), material).data
+    flat = create_mesh_object(bpy.context.scene, _normals_object(False), material).data
+    assert smooth.has_custom_normals and not flat.has_custom_normals
+    corner = np.zeros(9, np.float32)
+    smooth.corner_normals.foreach_get("vector", corner)
+    assert np.allclose(corner.reshape(3, 3), _normals_object(True).normals, atol=1e-3)
+
+
+@pytest.mark.mitsuba
+def test_mitsuba_mesh_takes_the_shading_normals():
+    pytest.importorskip("mitsuba")
+    import mitsuba as mi
+
+    from render.mitsuba.llvm import choose_variant
+
+    mi.set_variant(choose_variant(None))
+    from render.mitsuba.scene import scene_dict
+
+    spec = blended_spec()
+    spec.objects = [_normals_object(True)]
+    scene = scene_dict(spec, INTR, 1, 8, flat_texture_baker)
+    mesh = next(v for k, v in scene.items() if k.startswith("mesh_"))
+    assert mesh.has_vertex_normals()
+    normals = np.array(mi.traverse(mesh)["vertex_normals"]).reshape(-1, 3)
+    assert np.allclose(normals, _normals_object(True).normals, atol=1e-5)
