@@ -57,6 +57,7 @@ def _read_json(path: Path, report: CheckReport):
 
 
 def _check_image(path: Path, size: tuple[int, int], report: CheckReport, reader=read_rgb):
+    """The file read whole by reader ((H, W, ...) array) and of the stated size, or None with the problem noted."""
     report.files += 1
     try:
         image = reader(path)
@@ -70,14 +71,8 @@ def _check_image(path: Path, size: tuple[int, int], report: CheckReport, reader=
 
 
 def _check_depth(path: Path, size: tuple[int, int], max_depth, report: CheckReport):
-    report.files += 1
-    try:
-        depth = read_depth_exr(path)
-    except UserError as exc:
-        report.add(path, "is missing" if not path.is_file() else _reason(exc))
-        return None
-    if depth.shape[::-1] != size:
-        report.add(path, f"is {depth.shape[1]}x{depth.shape[0]}, but cameras.json says {size[0]}x{size[1]}")
+    depth = _check_image(path, size, report, reader=read_depth_exr)
+    if depth is None:
         return None
     bad = ~np.isfinite(depth)
     if bad.any():

@@ -140,11 +140,12 @@ def test_same_seed_renders_identical_depth_and_rgb(reference):
     root = reference
     again = root / "again"
     _render(root, again)
+    meta_a, meta_b = (json.loads((f / "meta.json").read_text()) for f in (again, root / "reference"))
+    assert meta_a["scene_hash"] == meta_b["scene_hash"], "the world code changed between the two runs"
     ours, theirs = tree_digest(again), tree_digest(root / "reference")
     frames = [k for k in theirs if k.split("/")[0] in ("rgb", "depth", "mask")]
     assert len(frames) == 3 * FRAMES and all(ours[k] == theirs[k] for k in frames)
     assert ours["cameras.json"] == theirs["cameras.json"] and ours["transforms.json"] == theirs["transforms.json"]
-    meta_a, meta_b = (json.loads((f / "meta.json").read_text()) for f in (again, root / "reference"))
     differing = sorted(k for k in meta_a if meta_a[k] != meta_b[k])
     assert differing == ["command", "config"]
     assert {k for k in meta_a["config"] if meta_a["config"][k] != meta_b["config"][k]} == {"out"}
