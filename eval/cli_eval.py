@@ -18,7 +18,8 @@ def add_arguments(parser) -> None:
                         help="sequence folders with ground truth (synthetic, or real after `scenegen gt-real`)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder for metrics.json")
     parser.add_argument("--max-frames", type=int, default=0, help="frames per sequence, evenly spread (0: all)")
-    parser.add_argument("--raw", action="store_true", help="also score without median scaling (metric models)")
+    parser.add_argument("--raw", action="store_true", help="also score without median scaling (done anyway for a "
+                                                             "model trained with --supervision depth+pose)")
     parser.add_argument("--device", default="cpu", help="cpu or cuda")
 
 
@@ -29,9 +30,12 @@ def run_eval(checkpoint: str, data: list[str], out, max_frames: int = 0, raw: bo
 
     sequences = [read_sequence(d) for d in data]   # bad folders fail before the model loads
     predictor = load_predictor(checkpoint, device)
+    raw = raw or predictor.metadata.get("config", {}).get("supervision") == "depth+pose"   # metric: unscaled too
     doc = evaluate(sequences, predictor_source(predictor), EvalSettings(also_raw=raw, max_frames=max_frames),
                    progress=log)
-    doc["source"] = {"kind": "network", "checkpoint": str(checkpoint), "resolution": list(predictor.resolution)}
+    doc["source"] = {"kind": "network", "checkpoint": str(checkpoint), "resolution": list(predictor.resolution),
+                     "metric": raw, "note": "unscaled (metric) figures only on ground truth in metres: synthetic, or "
+                                            "real SfM depth scaled by GPS"}
     doc["definitions"] = METRIC_DEFINITIONS
     write_metrics_doc(Path(out) / "metrics.json", doc)
     return doc

@@ -28,11 +28,26 @@ class EvalSettings:
     also_raw: bool = False          # also score without median scaling (metric-scale sources)
     max_frames: int = 0             # 0: every frame with ground truth; else this many, evenly spread
     baselines: bool = True
+    max_depth: float = 0.0          # > 0: score only ground truth nearer than this (and the sequence's own maximum)
 
 
 def sequence_max_depth(seq: Sequence) -> float:
     """The ground truth's maximum depth: the sequence's own (real SfM: 1 km), else the paper's 100 m."""
     return float(seq.max_depth) if seq.max_depth else DEFAULT_MAX_DEPTH
+
+
+def ground_truth_is_metric(seq: Sequence) -> bool:
+    """True when the sequence's depth is in metres: synthetic depth always; real depth from `gt-real` when its
+    reconstruction was scaled by GPS (gt_real.json "metric_scale"), not when its scale is arbitrary."""
+    stats = seq.folder / "gt_real.json"
+    if stats.is_file():
+        import json
+
+        try:
+            return bool(json.loads(stats.read_text()).get("metric_scale"))
+        except (OSError, ValueError):
+            return False
+    return seq.has_depth()
 
 
 def frames_with_ground_truth(seq: Sequence, max_frames: int = 0) -> list[int]:
@@ -76,7 +91,8 @@ def evaluate(sequences: list[Sequence], source: DepthSource, settings: EvalSetti
     if settings.also_raw:
         doc["aggregate_raw"] = {}
     for seq, name in zip(sequences, sequence_names(sequences)):
-        max_depth = sequence_max_depth(seq)
+        max_depth = min(sequence_max_depth(seq), settings.max_depth or np.inf)
+        metric = ground_truth_is_metric(seq)   # unscaled figures mean something only against metres
         rows, raw_rows, base_rows = [], [], {b: [] for b in BASELINE_NAMES}
         positions = frames_with_ground_truth(seq, settings.max_frames)
         for k, pos in enumerate(positions):
@@ -93,7 +109,7 @@ def evaluate(sequences: list[Sequence], source: DepthSource, settings: EvalSetti
                 doc["per_image"].append(row)
                 continue
             row.update(m, scored=True)
-            if settings.also_raw:
+            if settings.also_raw and metric:
                 raw = image_metrics(pred, gt, mask, max_depth=max_depth, median_scaling=False, pred_valid=pred_valid)
                 row["raw"] = raw
                 raw_rows.append(raw)
@@ -113,7 +129,7 @@ def evaluate(sequences: list[Sequence], source: DepthSource, settings: EvalSetti
         doc["aggregate"][name] = aggregate(rows)
         doc["aggregate"][name]["frames_total"] = len(positions)
         if settings.also_raw:
-            doc["aggregate_raw"][name] = aggregate(raw_rows)
+            doc["aggregate_raw"][name] = aggregate(raw_rows) if metric else None
         if settings.baselines:
             doc["baselines"][name] = {b: aggregate(r) for b, r in base_rows.items()}
     return doc
@@ -140,8 +156,8 @@ def format_table(doc: dict, keys: tuple[str, ...] = TABLE_KEYS, label: str = "mo
 
     for seq, agg in doc["aggregate"].items():
         lines.append(line(seq, label, agg))
-        if seq in doc.get("aggregate_raw", {}):
-            lines.append(line(seq, label + " (raw)", doc["aggregate_raw"][seq]))
+        if doc.get("aggregate_raw", {}).get(seq):
+            lines.append(line(seq, label + " (metric)", doc["aggregate_raw"][seq]))
         for b, bagg in doc.get("baselines", {}).get(seq, {}).items():
             lines.append(line(seq, b, bagg))
     return "\n".join(lines)

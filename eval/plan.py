@@ -2,15 +2,26 @@
 
 Layout (see experiments/domain_gap.toml for a complete example)::
 
-    title = "..."; runs = "runs/domain-gap"; data_dir = "data/domain-gap"
-    [budget.<name>]        training/eval sizes; "smoke" and "full" are the usual two
-    [sequences.<name>]     kind = "synthetic" | "real"; path = folder (optional); make = {...} (optional)
-    [experiments.<name>]   data = [...], real = [...], mix = r, init = "<experiment>" (fine-tuning)
-    [matrix]               test = [...]; sim_only, real_only, mixes = [...], synthetic_test, real_test
+    title = "..."; runs = "runs/domain-gap"; data_dir = "data/domain-gap"; seeds = [0, 1, 2]
+    [budget.<name>]        training/eval sizes; "smoke" and "full" are the usual two (may override seeds and
+                           datasets = {<dataset> = "<dataset plan>"})
+    [datasets.<name>]      plan = "<scenegen dataset plan>": many worlds with short flights, split by world
+    [sequences.<name>]     kind = "synthetic" | "real"; path = folder (optional); make = {...} (optional);
+                           folds = k (real: cross-validation by runs of frames, see below)
+    [experiments.<name>]   data = [...] (synthetic sequences or datasets: their train split, and their val split
+                           validates), real = [...], mix = r, init = "<experiment>" (fine-tuning),
+                           supervision = "none" | "depth" | "depth+pose", train = {<TrainConfig field> = value}
+    [matrix]               test = [...]; sim_only, real_only, mixes = [...], finetuned, synthetic_test, real_test
     [generalisation]       model, a, b (sequence names)
     [features]             synthetic, real (sequences), models = [...]
     [sgbm]                 test = [...], compare = "<experiment>"
     [qualitative]          model = "<experiment>"
+
+A test (in [matrix] test, [sgbm] test, synthetic_test, real_test) is a sequence name or "<dataset>:<split>",
+which stands for every world of that split, each scored on its own and then averaged. Every experiment is
+trained once per seed. A real sequence with folds = k is split into k folds by runs of frames (a run never
+straddles two folds); the i-th seed trains on every fold but fold i mod k and is tested on fold i mod k, so
+every frame of the sequence is a test frame of some seed and never of a model that trained on it.
 
 Every name a section mentions must be defined; a mistake is a UserError naming the key.
 """
@@ -45,6 +56,9 @@ class Budget:
     engine: str = ""                    # non-empty: overrides the synthetic engine (e.g. "raycast")
     device: str = "auto"
     precision: str = "fp32"             # training precision: fp32 or bf16 (see `scenegen train --precision`)
+    seeds: list[int] = field(default_factory=list)      # non-empty: overrides the plan's seeds
+    datasets: dict[str, str] = field(default_factory=dict)  # dataset name -> dataset plan, overriding the plan's
+    val_every: int = 0                  # steps between validations (0: every epoch)
 
 
 @dataclass
@@ -53,6 +67,16 @@ class SequenceEntry:
     kind: str
     path: Path
     make: dict | None
+    folds: int = 0                      # real: cross-validation folds by runs of frames (0: none)
+
+
+@dataclass
+class DatasetEntry:
+    """A `scenegen dataset` plan the report renders into path and uses by split."""
+
+    name: str
+    plan: Path
+    path: Path
 
 
 @dataclass
@@ -63,6 +87,8 @@ class Experiment:
     mix: float | None = None
     init: str = ""
     label: str = ""
+    supervision: str = "none"
+    train: dict = field(default_factory=dict)   # further TrainConfig settings
 
 
 @dataclass
@@ -80,9 +106,13 @@ class Plan:
     sgbm: dict
     qualitative: dict
     raw: dict
+    seeds: list[int] = field(default_factory=lambda: [0])
+    datasets: dict[str, DatasetEntry] = field(default_factory=dict)
 
-    def run_dir(self, experiment: str) -> Path:
-        return self.runs / self.budget_name / experiment
+    def run_dir(self, experiment: str, seed: int | None = None) -> Path:
+        """runs/<budget>/<experiment>, with a seed-<s> folder below it for every seed but a lone one."""
+        base = self.runs / self.budget_name / experiment
+        return base if seed is None or len(self.seeds) == 1 else base / f"seed-{seed}"
 
     def test_sequences(self) -> list[str]:
         names = list(self.matrix.get("test", []))
@@ -90,6 +120,12 @@ class Plan:
             if extra not in names:
                 names.append(extra)
         return names
+
+
+def split_reference(ref: str) -> tuple[str, str | None]:
+    """"syn:test" -> ("syn", "test"); "lewis" -> ("lewis", None)."""
+    name, _, split = ref.partition(":")
+    return name, (split or None)
 
 
 def _require_names(where: str, names, known: dict, what: str) -> None:
@@ -111,6 +147,41 @@ def _budget(raw: dict, name: str) -> Budget:
     return Budget(**values)
 
 
+def _tests(where: str, refs, sequences: dict, datasets: dict) -> None:
+    """Every test reference is a sequence or "<dataset>:<split>" of a defined dataset."""
+    for ref in refs:
+        name, split = split_reference(ref)
+        if split is None:
+            _require_names(where, [name], sequences, "sequence")
+        else:
+            _require_names(where, [name], datasets, "dataset")
+            if split not in ("train", "val", "test"):
+                raise UserError(f"plan: {where} names {ref!r}; a dataset's split is train, val or test")
+
+
+def _experiment(name: str, entry: dict, sequences: dict, datasets: dict) -> Experiment:
+    from train.config import TrainConfig
+    from train.supervision import SUPERVISION_MODES
+
+    unknown = set(entry) - {"data", "real", "mix", "init", "label", "supervision", "train"}
+    if unknown:
+        raise UserError(f"plan: experiment {name!r} has unknown keys {sorted(unknown)}")
+    exp = Experiment(name, list(entry.get("data", [])), list(entry.get("real", [])), entry.get("mix"),
+                     entry.get("init", ""), entry.get("label", name), entry.get("supervision", "none"),
+                     dict(entry.get("train", {})))
+    _require_names(f"experiment {name!r} data", exp.data, {**sequences, **datasets}, "sequence or dataset")
+    _require_names(f"experiment {name!r} real", exp.real, sequences, "sequence")
+    if exp.supervision not in SUPERVISION_MODES:
+        raise UserError(f"plan: experiment {name!r} has supervision {exp.supervision!r}; choose one of "
+                        f"{', '.join(SUPERVISION_MODES)}")
+    fixed = {"data", "real", "mix", "init", "out", "supervision", "seed", "resume", "val_data"}
+    bad = sorted(set(exp.train) - (set(TrainConfig.__dataclass_fields__) - fixed))
+    if bad:
+        raise UserError(f"plan: experiment {name!r} train = {{...}} has keys {bad} that are not TrainConfig "
+                        f"settings a plan may set (see `scenegen train --help`)")
+    return exp
+
+
 def load_plan(path: str | Path, budget: str = "full") -> Plan:
     """Read and check a plan file; relative paths are taken from the current folder."""
     path = Path(path)
@@ -123,15 +194,21 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
         if kind not in ("synthetic", "real"):
             raise UserError(f"plan: sequence {name!r} needs kind = \"synthetic\" or \"real\"")
         seq_path = Path(entry["path"]) if "path" in entry else data_dir / budget / name
-        sequences[name] = SequenceEntry(name, kind, seq_path, entry.get("make"))
+        folds = int(entry.get("folds", 0))
+        if folds and (kind != "real" or folds < 2):
+            raise UserError(f"plan: sequence {name!r} has folds = {folds}; folds are for real sequences, 2 or more")
+        sequences[name] = SequenceEntry(name, kind, seq_path, entry.get("make"), folds)
+    datasets = {}
+    for name, entry in raw.get("datasets", {}).items():
+        if set(entry) != {"plan"}:
+            raise UserError(f"plan: [datasets.{name}] takes one key, plan = \"<dataset plan>\"")
+        if name in sequences:
+            raise UserError(f"plan: {name!r} is both a sequence and a dataset; rename one")
+        datasets[name] = DatasetEntry(name, Path(b.datasets.get(name, entry["plan"])), data_dir / budget / name)
+    _require_names("[budget] datasets", list(b.datasets), datasets, "dataset")
     experiments = {}
     for name, entry in raw.get("experiments", {}).items():
-        unknown = set(entry) - {"data", "real", "mix", "init", "label"}
-        if unknown:
-            raise UserError(f"plan: experiment {name!r} has unknown keys {sorted(unknown)}")
-        exp = Experiment(name, list(entry.get("data", [])), list(entry.get("real", [])), entry.get("mix"),
-                         entry.get("init", ""), entry.get("label", name))
-        _require_names(f"experiment {name!r}", exp.data + exp.real, sequences, "sequence")
+        exp = _experiment(name, entry, sequences, datasets)
         if not exp.data and not exp.real:
             raise UserError(f"plan: experiment {name!r} trains on nothing; give data = [...] or real = [...]")
         experiments[name] = exp
@@ -144,25 +221,31 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
     for exp in experiments.values():
         if exp.init:
             _require_names(f"experiment {exp.name!r} (init)", [exp.init], experiments, "experiment")
+    seeds = [int(s) for s in (b.seeds or raw.get("seeds") or [raw.get("seed", 0)])]
+    if len(set(seeds)) != len(seeds):
+        raise UserError(f"plan: seeds {seeds} repeat a seed; every training seed must be different")
     plan = Plan(path, raw.get("title", path.stem), budget, b, Path(raw.get("runs", "runs/domain-gap")), sequences,
                 experiments, raw.get("matrix", {}), raw.get("generalisation", {}), raw.get("features", {}),
-                raw.get("sgbm", {}), raw.get("qualitative", {}), raw)
-    _require_names("[matrix] test", plan.matrix.get("test", []), sequences, "sequence")
+                raw.get("sgbm", {}), raw.get("qualitative", {}), raw, seeds, datasets)
+    _tests("[matrix] test", plan.matrix.get("test", []), sequences, datasets)
     for key in ("synthetic_test", "real_test"):
         if key in plan.matrix:
-            _require_names(f"[matrix] {key}", [plan.matrix[key]], sequences, "sequence")
+            _tests(f"[matrix] {key}", [plan.matrix[key]], sequences, datasets)
+            if plan.matrix[key] not in plan.matrix.get("test", []):
+                raise UserError(f"plan: [matrix] {key} = {plan.matrix[key]!r} is not one of [matrix] test")
     for key in ("sim_only", "real_only", "finetuned"):
         if key in plan.matrix:
             _require_names(f"[matrix] {key}", [plan.matrix[key]], experiments, "experiment")
     _require_names("[matrix] mixes", plan.matrix.get("mixes", []), experiments, "experiment")
     if plan.generalisation:
         _require_names("[generalisation] model", [plan.generalisation.get("model")], experiments, "experiment")
-        _require_names("[generalisation]", [plan.generalisation.get("a"), plan.generalisation.get("b")],
-                       sequences, "sequence")
+        _tests("[generalisation]", [plan.generalisation.get("a"), plan.generalisation.get("b")], sequences, datasets)
     if plan.features:
-        _require_names("[features]", [plan.features.get("synthetic"), plan.features.get("real")], sequences, "sequence")
+        _tests("[features]", [plan.features.get("synthetic"), plan.features.get("real")], sequences, datasets)
         _require_names("[features] models", plan.features.get("models", []), experiments, "experiment")
-    _require_names("[sgbm] test", plan.sgbm.get("test", []), sequences, "sequence")
+    _tests("[sgbm] test", plan.sgbm.get("test", []), sequences, datasets)
+    realism = raw.get("realism", {})
+    _tests("[realism]", list(realism.get("synthetic", [])) + list(realism.get("real", [])), sequences, datasets)
     if "compare" in plan.sgbm:
         _require_names("[sgbm] compare", [plan.sgbm["compare"]], experiments, "experiment")
     if "model" in plan.qualitative:

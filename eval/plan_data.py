@@ -106,3 +106,34 @@ def ensure_sequences(plan: Plan, names: list[str], log=print) -> dict[str, Path]
             (_make_synthetic if entry.kind == "synthetic" else _make_real)(entry, plan.budget, log)
         out[name] = entry.path
     return out
+
+
+def ensure_datasets(plan: Plan, names: list[str], log=print) -> dict[str, Path]:
+    """Render (or finish) the named datasets with `scenegen dataset`; returns name -> dataset folder."""
+    from render.dataset import build_dataset
+
+    out = {}
+    for name in names:
+        entry = plan.datasets[name]
+        if not entry.plan.is_file():
+            raise UserError(f"plan dataset {name!r}: dataset plan {entry.plan} does not exist; fix [datasets.{name}] plan")
+        log(f"dataset {name}: {entry.plan} -> {entry.path}")
+        build_dataset(entry.plan, entry.path, log=lambda m: None)
+        out[name] = entry.path
+    return out
+
+
+def fold_folders(entry: SequenceEntry, seq) -> list[tuple[Path, Path]]:
+    """(train folder, test folder) of every fold of a folded real sequence, made from its frames once."""
+    from eval.folds import assign_folds, write_subset
+
+    folds = assign_folds(seq, entry.folds)
+    out = []
+    for k in range(entry.folds):
+        root = entry.path.parent / f"{entry.path.name}-folds" / f"fold-{k}"
+        inside = [p for p, f in enumerate(folds) if f == k]
+        outside = [p for p, f in enumerate(folds) if f != k]
+        note = {"fold": k, "folds": entry.folds}
+        out.append((write_subset(seq, outside, root / "train", {**note, "role": "train"}),
+                    write_subset(seq, inside, root / "test", {**note, "role": "test"})))
+    return out

@@ -21,7 +21,7 @@ PLAN = """
 title = "smoke test report"
 runs = "{root}/runs"
 data_dir = "{root}/data"
-seed = 0
+seeds = [0, 1]
 [budget.smoke]
 resolution = "64x64"
 batch_size = 2
@@ -126,8 +126,18 @@ def test_smoke_report_files_and_numbers(smoke_report):
                  "figures/generalisation.png", "figures/qualitative_real_test.png"):
         assert (out / name).is_file(), name
     doc = json.loads((out / "metrics.json").read_text())
-    assert set(doc["matrix"]) == {"syn", "real", "mix50"} and set(doc["matrix"]["syn"]) == {"syn_test", "real_test"}
+    assert set(doc["matrix"]) == {"syn", "real", "mix50"}
+    assert set(doc["matrix"]["syn"]) == {"syn_test", "real_test", "real_test@100m"}  # real: also within 100 m
     assert {"sim_to_real_drop", "real_to_sim_drop"} <= set(doc["gap"])
+    # Two seeds: every figure is a mean over both with its spread, and each seed trained its own run.
+    cell = doc["matrix"]["mix50"]["syn_test"]
+    assert cell["n_seeds"] == 2 and len(cell["per_seed"]["delta_1.25"]) == 2
+    assert cell["delta_1.25"] == pytest.approx(np.mean(cell["per_seed"]["delta_1.25"]))
+    assert cell["std_seeds"]["delta_1.25"] is not None
+    assert (root / "runs" / "smoke" / "mix50" / "seed-1" / "best.pt").is_file()
+    assert doc["headline"]["best_real"] in doc["matrix"]
+    assert doc["headline"]["rows"]["constant"]["real"]["delta"] == pytest.approx(
+        doc["groups"]["real_test"]["baselines"]["constant"]["delta_1.25"])
     assert doc["sgbm"]["sequences"]["syn_test"]["sgbm"]["coverage"] > 0.1
     html = (out / "report.html").read_text()
     parser = _Numbers()
@@ -138,6 +148,7 @@ def test_smoke_report_files_and_numbers(smoke_report):
     # The matrix cells the issue asks for are in the page.
     paths = {p for p, _ in parser.numbers}
     assert "matrix/mix50/real_test/delta_1.25" in paths and "baselines/real_test/constant/delta_1.25" in paths
+    assert "headline/rows/mix50/real/delta" in paths and "headline/rows/constant/synthetic/delta_std_seeds" in paths
     # Self-contained: every image is embedded and decodes.
     assert parser.images and all(src.startswith("data:image/png;base64,") for src in parser.images)
     for src in parser.images:
@@ -186,7 +197,7 @@ def test_report_bad_input_exit_2_nothing_overwritten(smoke_report, capsys):
     assert "syn_test" in err and "Traceback" not in err
     assert main(["report", "--plan", str(plan), "--budget", "nope", "--out", str(out)]) == 2
     # A checkpoint that does not load.
-    best = root / "runs" / "smoke" / "mix50" / "best.pt"
+    best = root / "runs" / "smoke" / "mix50" / "seed-0" / "best.pt"
     good = best.read_bytes()
     best.write_bytes(b"garbage")
     try:

@@ -37,6 +37,9 @@ def format_number(value) -> str:
 
 
 def _cell_text(doc, cell) -> str:
+    """A Num, a string, or a list of them (one cell or paragraph written out of parts)."""
+    if isinstance(cell, list):
+        return "".join(_cell_text(doc, part) for part in cell)
     return format_number(lookup(doc, cell.path)) if isinstance(cell, Num) else str(cell)
 
 
@@ -87,8 +90,7 @@ def to_markdown(title: str, sections: list[tuple[str, list]], doc: dict) -> str:
         for block in blocks:
             kind = block[0]
             if kind == "p":
-                parts = block[1] if isinstance(block[1], list) else [block[1]]
-                out += ["".join(_cell_text(doc, p) for p in parts), ""]
+                out += [_cell_text(doc, block[1]), ""]
             elif kind == "table":
                 _, headers, rows = block
                 out.append("| " + " | ".join(headers) + " |")

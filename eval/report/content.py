@@ -46,8 +46,84 @@ def _metric_rows(prefix: str, label: str, agg: dict) -> list:
     return [label] + [Num(f"{prefix}/{k}") for k in COLUMNS] + [Num(f"{prefix}/n_images"), Num(f"{prefix}/n_pixels")]
 
 
+def _pm(path: str, std_key: str = "delta_std_seeds") -> list:
+    """'mean ± spread' of a headline cell."""
+    return [Num(f"{path}/delta"), " ± ", Num(f"{path}/{std_key}")]
+
+
+def headline_blocks(doc: dict) -> list:
+    """Section 0: every model and trivial prediction on the synthetic and the real test, mean ± spread."""
+    h = doc["headline"]
+    seeds = len(doc.get("seeds", [0]))
+    head = ["prediction", "supervision", f"synthetic test {HEADLINE}", "± over worlds", "abs_rel",
+            f"real test {HEADLINE}", "abs_rel", f"real test within 100 m {HEADLINE}", "metric synthetic",
+            "metric real"]
+    rows = []
+    for name, row in h["rows"].items():
+        p = f"headline/rows/{name}"
+        cells = [row["label"], row.get("supervision", "-")]
+        for key in ("synthetic", "real", "real_100m"):
+            if row.get(key) is None:
+                cells += ["n/a", "n/a", "n/a"] if key == "synthetic" else ["n/a", "n/a"] if key == "real" else ["n/a"]
+                continue
+            cells.append(_pm(f"{p}/{key}"))
+            if key == "synthetic":
+                cells.append(Num(f"{p}/{key}/delta_std_worlds"))
+            if key != "real_100m":
+                cells.append(Num(f"{p}/{key}/abs_rel"))
+        for key in ("metric_synthetic", "metric_real"):
+            cells.append(_pm(f"{p}/{key}") if row.get(key) else "-")
+        rows.append(cells)
+    blocks = [("p", [f"{HEADLINE} after median scaling, mean ± sample standard deviation over {seeds} training "
+                     f"seed(s) (for a test that is a set of worlds, of the per-seed means over its worlds; the next "
+                     f"column is the spread over the worlds). Synthetic test: {h['synthetic_test']}; real test: "
+                     f"{h['real_test']} (sparse SfM depth; a folded sequence is cross-validated, so each seed is "
+                     f"tested on the runs of frames it did not train on). Metric: the same without median scaling, "
+                     f"for models that learn metric depth (depth+pose)."]),
+              ("table", head, rows)]
+    if "best_real" in h:
+        best = h["best_real"]
+        parts = [f"Best on the real test: {h['rows'][best]['label']} ({best}), {HEADLINE} ", Num("headline/best_real_delta")]
+        if "best_margin_over_constant" in h:
+            parts += [", ", Num("headline/best_margin_over_constant"), " above the constant depth (its abs_rel is ",
+                      "below" if h["best_abs_rel_below_constant"] else "not below", " the constant's)"]
+        if "best_margin_over_real_only" in h:
+            parts += [", ", Num("headline/best_margin_over_real_only"), " above the real-only model"]
+        parts.append(".")
+        if "synthetic_helped" in h:
+            parts += [f" Synthetic data {'helped' if h['synthetic_helped'] else 'did not measurably help'}: the best "
+                      f"model trained with synthetic frames ({h['best_with_synthetic']}) is ",
+                      Num("headline/synthetic_gain_over_real_only"), " above the real-only model on the real test, "
+                      "against a spread over seeds of ", Num("headline/synthetic_gain_spread"), "."]
+        blocks.append(("p", parts))
+    return blocks
+
+
+def group_blocks(doc: dict) -> list:
+    """Tests that are sets of worlds (a dataset split): mean over worlds with both spreads, per model."""
+    blocks = []
+    for ref, g in doc.get("groups", {}).items():
+        if len(g["columns"]) < 2:
+            continue
+        rows = [[f"trained: {e}", Num(f"groups/{ref}/experiments/{e}/{HEADLINE}"),
+                 Num(f"groups/{ref}/experiments/{e}/std_seeds/{HEADLINE}"),
+                 Num(f"groups/{ref}/experiments/{e}/std_worlds/{HEADLINE}"),
+                 Num(f"groups/{ref}/experiments/{e}/abs_rel"), Num(f"groups/{ref}/experiments/{e}/n_images")]
+                for e in g["experiments"]]
+        rows += [[f"trivial: {b}", Num(f"groups/{ref}/baselines/{b}/{HEADLINE}"),
+                  Num(f"groups/{ref}/baselines/{b}/std_seeds/{HEADLINE}"),
+                  Num(f"groups/{ref}/baselines/{b}/std_worlds/{HEADLINE}"),
+                  Num(f"groups/{ref}/baselines/{b}/abs_rel"), Num(f"groups/{ref}/baselines/{b}/n_images")]
+                 for b in g["baselines"]]
+        blocks += [("p", [f"{ref}: {len(g['columns'])} worlds ({', '.join(g['columns'])})."]),
+                   ("table", ["prediction", HEADLINE, "± over seeds", "± over worlds", "abs_rel", "images"], rows)]
+    return blocks
+
+
 def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
     out = []
+    if doc.get("headline", {}).get("rows"):
+        out.append(("0. Headline", headline_blocks(doc)))
     # 1. data
     rows = [[name, d["kind"], Num(f"data/{name}/frames"), Num(f"data/{name}/gt_frames"), d["resolution"],
              Num(f"data/{name}/mean_luminance"), Num(f"data/{name}/contrast"), Num(f"data/{name}/mean_gradient"),
@@ -59,8 +135,9 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
     out.append(("1. The data", blocks))
     # 2. matrix
     blocks = [("p", "Every number is a mean over test images of per-image metrics after resizing the prediction to "
-                    "the ground truth and median scaling; n pixels is how many ground-truth pixels the number rests "
-                    "on. The trivial rows (constant depth, a plane fitted to the ground truth) are scored the same way.")]
+                    "the ground truth and median scaling, then the mean over training seeds; images and pixels are "
+                    "how many test images and ground-truth pixels the number rests on, summed over seeds. The trivial "
+                    "rows (constant depth, a plane fitted to the ground truth) are scored the same way.")]
     tests = list(next(iter(doc["matrix"].values()), {}).keys())
     for t in tests:
         rows = [_metric_rows(f"matrix/{e}/{t}", f"trained: {e}", doc["matrix"][e][t]) for e in doc["matrix"]]
@@ -77,6 +154,7 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
         blocks.append(("p", [f"{exp}: gain on the real test set over the synthetic-only model ",
                              Num(f"gap/recovered/{exp}/real_gain_over_sim_only"), ", change on the synthetic test set ",
                              Num(f"gap/recovered/{exp}/synthetic_change_vs_sim_only"), "."]))
+    blocks += group_blocks(doc)
     blocks.append(("figure", "matrix.png", figs["matrix.png"]))
     out.append(("2. Train set x test set", blocks))
     # 3. generalisation
@@ -116,8 +194,9 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
             if "skipped" in row:
                 blocks.append(("p", f"{name}: skipped ({row['skipped']})."))
                 continue
-            rows = [_metric_rows(f"sgbm/sequences/{name}/sgbm", "SGBM (median-scaled)", row["sgbm"]),
-                    _metric_rows(f"sgbm/sequences/{name}/sgbm_raw", "SGBM (metric, no scaling)", row["sgbm_raw"])]
+            rows = [_metric_rows(f"sgbm/sequences/{name}/sgbm", "SGBM (median-scaled)", row["sgbm"])]
+            if row.get("sgbm_raw"):   # only where the ground truth is in metres
+                rows.append(_metric_rows(f"sgbm/sequences/{name}/sgbm_raw", "SGBM (metric, no scaling)", row["sgbm_raw"]))
             if "network_same_pixels" in row:
                 rows.append(_metric_rows(f"sgbm/sequences/{name}/network_same_pixels",
                                          f"{s['compare']} on SGBM's pixels", row["network_same_pixels"]))
@@ -134,7 +213,7 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
     # 7. configuration
     cfg = doc["config"]
     out.append(("7. Configuration and reproduction", [
-        ("p", [f"Plan {cfg['plan_file']}, budget {doc['budget']}, seed ", Num("config/seed"), ", computed in ",
+        ("p", [f"Plan {cfg['plan_file']}, budget {doc['budget']}, seeds {', '.join(map(str, cfg['seeds']))}, computed in ",
                Num("config/seconds"), " s."]),
         ("pre", json.dumps(cfg["versions"], indent=1)),
         ("p", "Training commands run for this report (checkpoints that existed were reused):"),
