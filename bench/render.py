@@ -10,6 +10,10 @@ which compares settings fairly on a machine shared with other work.
     .venv/bin/python bench/render.py                                  # everything, default settings
     .venv/bin/python bench/render.py --scenes rural --trajectories orbit --frames 3 --no-reference
     .venv/bin/python bench/render.py --set samples=4 --set max_bounces=1    # try other settings
+    .venv/bin/python bench/render.py --flight-preset oblique-photo           # the photo-flight envelopes
+
+Each row also records the machine's load average (1 minute) before and after it: the machine is shared,
+and a wall time means something only next to how busy the cores were.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import dataclasses
 import hashlib
 import io
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -108,7 +113,12 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
     t = time.perf_counter()
     spec = build_world(scene, args.seed)
     world_s = time.perf_counter() - t
-    traj = make_trajectory(trajectory, spec, intr, args.frames, args.seed)
+    from scenegen.trajectories.config import FlightConfig
+    from scenegen.trajectories.presets import apply_flight_preset
+
+    load_before = os.getloadavg()[0]
+    traj = make_trajectory(trajectory, spec, intr, args.frames, args.seed,
+                           apply_flight_preset(FlightConfig(), args.flight_preset))
     spec_hash = spec.content_hash()
 
     t = time.perf_counter()
@@ -141,7 +151,8 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
         "settings": dataclasses.asdict(settings), "triangles": spec.triangle_count(), "world_s": world_s,
         "open_s": open_s, "cold_frame_s": walls[0], "steady_s": _median(walls[steady]),
         "steady_cpu_s": _median(cpus[steady]), "postfx_s": _median(post[steady]),
-        "frames": len(walls), "peak_rss_mb": _peak_rss_mb(),
+        "frames": len(walls), "peak_rss_mb": _peak_rss_mb(), "load_before": load_before,
+        "load_after": os.getloadavg()[0], "flight_preset": args.flight_preset,
     }
     for name in ("sync", "trace", "write", "read"):
         row[f"{name}_s"] = _median([p[name] for p in phases[steady]]) if phases else float("nan")
@@ -157,13 +168,13 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
 def print_table(rows: list[dict]) -> None:
     print(f"engine {rows[0]['engine']} {rows[0]['version']}, settings {rows[0]['settings']}")
     header = (f"{'scene':6} {'trajectory':10} {'tris':>7} {'open s':>6} {'cold s':>6} {'s/frame':>7} {'cpu s':>6} "
-              f"{'sync':>5} {'trace':>5} {'write':>5} {'read':>5} {'postfx':>6} {'peak MB':>7} {'PSNR dB':>7}")
+              f"{'sync':>5} {'trace':>5} {'write':>5} {'read':>5} {'postfx':>6} {'peak MB':>7} {'PSNR dB':>7} {'load':>9}")
     print(header)
     for r in rows:
         print(f"{r['scene']:6} {r['trajectory']:10} {r['triangles']:7d} {r['open_s']:6.2f} {r['cold_frame_s']:6.2f} "
               f"{r['steady_s']:7.2f} {r['steady_cpu_s']:6.2f} {r['sync_s']:5.2f} {r['trace_s']:5.2f} "
               f"{r['write_s']:5.2f} {r['read_s']:5.3f} {r['postfx_s']:6.3f} {r['peak_rss_mb']:7.0f} "
-              f"{r.get('psnr_db', float('nan')):7.2f}")
+              f"{r.get('psnr_db', float('nan')):7.2f} {r['load_before']:4.1f}-{r['load_after']:<4.1f}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -176,6 +187,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--resolution", default="384x224")
     parser.add_argument("--hfov-deg", type=float, default=70.0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--flight-preset", default="default", help="flight envelope (scenegen/trajectories/presets.py)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                         help="change a RenderSettings field (repeatable), e.g. --set samples=4")
     parser.add_argument("--no-reference", dest="reference", action="store_false",

@@ -14,7 +14,7 @@ from tests.worlds_fixtures import world
 SEEDS = (0, 1, 2)
 OVERLAPPING = ("tree", "hedge")
 KINDS_OF_OBJECT = {
-    "rural": ("field", "crop", "tramline", "tyre_track", "wet_patch", "track", "path", "hedge", "tree", "building",
+    "rural": ("field", "crop", "grass", "tramline", "tyre_track", "wet_patch", "track", "path", "hedge", "tree", "building",
               "roof", "gutter", "chimney", "dormer", "solar_panel", "door", "vehicle", "car", "power_pole",
               "power_line", "fence", "wall", "pool", "water", "prop", "ground", "horizon", "road", "marking"),
     "urban": ("kerb", "facade", "balcony", "shopfront", "awning", "parapet", "street_furniture", "roof_clutter",

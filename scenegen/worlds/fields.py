@@ -14,7 +14,7 @@ from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.ground import GroundVariation, draped_disc, field_lines, row_canopy, wandering_path
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.props import straight_strips
-from scenegen.worlds.shapes import concat_parts, polyline_frames
+from scenegen.worlds.shapes import concat_parts, lumpy_spheres, polyline_frames
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 
@@ -90,6 +90,31 @@ def add_field(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, te
     if crop in ("ploughed", "stubble", "maize") and rng.random() < 0.5:
         _puddles(asm, lib, rng, terrain, rect, int(rng.integers(1, 4)))
     return info
+
+
+def add_tussocks(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, rect,
+                 centre: np.ndarray, radius: float, density: float) -> int:
+    """Grass relief where the camera flies low: tussocks and clumps of long grass (low lumpy mounds,
+    0.2-0.6 m high) on the part of a grassland field within ``radius`` of ``centre`` (the point of
+    interest), ``density`` per square metre. Returns how many."""
+    x0, y0, x1, y1 = rect
+    lo = np.maximum([x0 + 1.0, y0 + 1.0], centre - radius)
+    hi = np.minimum([x1 - 1.0, y1 - 1.0], centre + radius)
+    if np.any(hi <= lo):
+        return 0
+    n = int(rng.poisson(density * np.prod(hi - lo)))
+    xy = rng.uniform(lo, hi, (n, 2))
+    xy = xy[np.linalg.norm(xy - centre, axis=1) < radius]
+    if len(xy) == 0:
+        return 0
+    r = rng.uniform(0.25, 0.6, len(xy))
+    h = r * rng.uniform(0.5, 1.0, len(xy))
+    g = terrain.height_at(xy)
+    clumps = lib.pick("tussock", rng, 2)
+    part = lumpy_spheres(rng, np.c_[xy, g + 0.1 * h], np.c_[r, r, h], lib.get(clumps).tile_m, level=0,
+                         roughness=0.35, flatten=1.0, weights=rng.random((len(xy), 1)))
+    asm.add("grass", clumps, part)
+    return len(xy)
 
 
 def _puddles(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, rect, count: int) -> None:

@@ -13,7 +13,7 @@ from scenegen.worlds.buildings import flat_surface
 from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.environment import draw_environment
 from scenegen.worlds.farmstead import FarmPlan, build_farmstead, plan_farmstead
-from scenegen.worlds.fields import add_field, choose_crop, choose_landscape
+from scenegen.worlds.fields import add_field, add_tussocks, choose_crop, choose_landscape
 from scenegen.worlds.ground import GroundVariation, wandering_path, worn_strip
 from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.infrastructure import power_line
@@ -33,7 +33,8 @@ PATH_WIDTH_M = 1.8
 ROAD_LIFT_M = 0.08
 TRACK_LIFT_M = 0.06
 POI_REACH_M = 100.0
-LOD_DISTANCE_M = 220.0          # trees farther than this from the point of interest get fewer leaf clusters
+LOD_DISTANCE_M = 220.0
+TUSSOCK_RADIUS_M = 70.0         # grass relief this close to the point of interest          # trees farther than this from the point of interest get fewer leaf clusters
 GRASSLAND = ("meadow", "grass", "hay_meadow")
 WOODLAND_SHARE = {"pasture": (0.25, 0.4), "woodland": (0.45, 0.65)}     # arable: WorldConfig.woodland_fraction
 # blend weights across a farm track, right edge to left edge: grass on the verges and on the middle strip
@@ -205,6 +206,9 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     tree_detail = np.where(far, np.minimum(tree_detail, INTERIOR_DETAIL), tree_detail)
     keep = np.all(np.abs(tree_xy) < half - 4.0, axis=1) & outside(blocked_all, tree_xy)
     add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep])
+    for i, crop in crops.items():          # grass relief around the point of interest, where orbits fly low
+        if crop in ("meadow", "grass"):
+            add_tussocks(asm, lib, r["ground"], terrain, pieces[i], np.asarray(poi.xy), TUSSOCK_RADIUS_M, 0.25)
 
     # ---- bales on mown and harvested fields, machines at work, a power line along the road
     rp = r["props"]
