@@ -156,6 +156,8 @@ def _keep_faces(obj: MeshObject, keep: np.ndarray) -> MeshObject | None:
     changes = {"vertices": obj.vertices[used], "faces": faces.reshape(-1, 3), "uvs": obj.uvs[used]}
     if getattr(obj, "weights", None) is not None:      # per-vertex material blend, where the spec has it
         changes["weights"] = obj.weights[used]
+    if getattr(obj, "normals", None) is not None:      # per-vertex shading normals, likewise
+        changes["normals"] = obj.normals[used]
     return dataclasses.replace(obj, **changes)
 
 
