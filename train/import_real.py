@@ -4,6 +4,7 @@ time and GPS as segments."""
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -180,6 +181,14 @@ def import_video(path: Path, cfg: ImportConfig, log=print) -> Path:
     return Path(cfg.out)
 
 
+def _interrupted_import(out: Path) -> bool:
+    """An import that was stopped before it finished (it is simply done again)."""
+    try:
+        return (out / INCOMPLETE_MARKER).exists() and json.loads((out / "meta.json").read_text()).get("kind") == "real"
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def import_real(src: str | Path, cfg: ImportConfig, log=print) -> Path:
     src = Path(src)
     if not cfg.out:
@@ -191,7 +200,7 @@ def import_real(src: str | Path, cfg: ImportConfig, log=print) -> Path:
     out = Path(cfg.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out} is a file, not a folder; choose another --out")
-    if not is_empty(out) and not (out / INCOMPLETE_MARKER).exists():
+    if not is_empty(out) and not _interrupted_import(out):
         raise UserError(f"--out {out} already holds other data; choose another --out (an import never writes into a "
                         f"finished sequence or a folder of other files)")
     return import_photos(src, cfg, log) if src.is_dir() else import_video(src, cfg, log)

@@ -269,6 +269,8 @@ CASES = [
                                              "--sensor-mm", "6"], "already holds other data"),
     ("import into a finished sequence", ["import-real", PHOTOS, "--out", SEQ, "--focal-mm", "4", "--sensor-mm", "6"],
      "already holds other data"),
+    ("import into an interrupted render", ["import-real", PHOTOS, "--out", broken_sequence(
+        lambda f: (f / ".incomplete").touch()), "--focal-mm", "4", "--sensor-mm", "6"], "already holds other data"),
     # train: flags and config
     ("train negative lr", TRAIN + ["--data", SEQ, "--lr", "-1"], "--lr"),
     ("train NaN lr", TRAIN + ["--data", SEQ, "--lr", "nan"], "--lr"),
