@@ -110,38 +110,76 @@ def make_executor(root: Path, plan: Plan, workers: int | None, ray_address: str 
     return LocalPool(root, workers or default_workers())
 
 
-def _run(executor, root: Path, todo: list[Task], manifest: dict, progress: Progress, retries: int, log) -> None:
-    entries = {e["name"]: e for e in manifest["sequences"]}
-    pending, attempts, running = deque(todo), Counter(), {}
-    last_report = time.perf_counter()
-    while pending or running:
-        while pending and (executor.slots is None or len(running) < executor.slots):
-            task = pending.popleft()
-            attempts[task.name] += 1
-            handle = executor.submit(task, root / LOGS_DIR / f"{task.name}.log",
-                                     root / LOGS_DIR / f".{task.name}.result.json")
-            running[handle] = task
-        finished = executor.wait(list(running), timeout=HEARTBEAT_S)
-        for handle, outcome in finished:
-            task = running.pop(handle)
-            if outcome.get("ok"):
-                entries[task.name].update(complete=True, **outcome["result"])
-                write_manifest(root, manifest)
-                progress.finished(task.name, task.frames, outcome.get("seconds", 0.0))
-            elif attempts[task.name] <= retries:
-                log(f"[dataset] {task.name} (seed {task.seed}) failed: {outcome.get('error')}; "
-                    f"retry {attempts[task.name]}/{retries}")
-                pending.append(task)
-            else:
-                manifest["failed"].append({"name": task.name, "seed": task.seed, "error": outcome.get("error"),
-                                           "log": f"{LOGS_DIR}/{task.name}.log"})
-                write_manifest(root, manifest)
-                progress.gave_up(task.name, task.seed, outcome.get("error"))
-        now = time.perf_counter()
-        if not finished and now - last_report >= HEARTBEAT_S:
-            log(f"{progress.line()}  ({len(running)} running)")
-        if finished or now - last_report >= HEARTBEAT_S:
-            last_report = now
+class _ManifestWriter:
+    """Rewrites the manifest after a task finishes, but spends at most ~5 % of the time doing so: a
+    manifest of thousands of sequences (checksums of every file) is megabytes."""
+
+    def __init__(self, root: Path, manifest: dict):
+        self.root, self.manifest = root, manifest
+        self.last, self.cost = 0.0, 0.0
+
+    def changed(self) -> None:
+        if time.perf_counter() - self.last >= 20.0 * self.cost:
+            self.flush()
+
+    def flush(self) -> None:
+        start = time.perf_counter()
+        write_manifest(self.root, self.manifest)
+        self.last = time.perf_counter()
+        self.cost = self.last - start
+
+
+class _Run:
+    """One pass over the tasks left: keeps the executor's slots full, records results, retries failures."""
+
+    def __init__(self, executor, root: Path, todo: list[Task], manifest: dict, progress: Progress, retries: int,
+                 log):
+        self.executor, self.root, self.progress, self.retries, self.log = executor, root, progress, retries, log
+        self.manifest = manifest
+        self.entries = {e["name"]: e for e in manifest["sequences"]}
+        self.writer = _ManifestWriter(root, manifest)
+        self.pending, self.attempts, self.running = deque(todo), Counter(), {}
+
+    def _submit(self) -> None:
+        while self.pending and (self.executor.slots is None or len(self.running) < self.executor.slots):
+            task = self.pending.popleft()
+            self.attempts[task.name] += 1
+            handle = self.executor.submit(task, self.root / LOGS_DIR / f"{task.name}.log",
+                                          self.root / LOGS_DIR / f".{task.name}.result.json")
+            self.running[handle] = task
+
+    def _finished(self, task: Task, outcome: dict) -> None:
+        error = outcome.get("error")
+        if outcome.get("ok"):
+            self.entries[task.name].update(complete=True, **outcome["result"])
+            self.writer.changed()
+            self.progress.finished(task.name, task.frames, outcome.get("seconds", 0.0))
+        elif self.attempts[task.name] <= self.retries:
+            self.log(f"[dataset] {task.name} (seed {task.seed}) failed: {error}; "
+                     f"retry {self.attempts[task.name]}/{self.retries}")
+            self.pending.append(task)
+        else:
+            self.manifest["failed"].append({"name": task.name, "seed": task.seed, "error": error,
+                                            "log": f"{LOGS_DIR}/{task.name}.log"})
+            self.writer.changed()
+            self.progress.gave_up(task.name, task.seed, error)
+
+    def run(self) -> None:
+        last_report = time.perf_counter()
+        try:
+            while self.pending or self.running:
+                self._submit()
+                finished = self.executor.wait(list(self.running), timeout=HEARTBEAT_S)
+                for handle, outcome in finished:
+                    self._finished(self.running.pop(handle), outcome)
+                now = time.perf_counter()
+                if finished:
+                    last_report = now
+                elif now - last_report >= HEARTBEAT_S:
+                    self.log(f"{self.progress.line()}  ({len(self.running)} running)")
+                    last_report = now
+        finally:
+            self.writer.flush()
 
 
 def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2, log=print) -> dict:
@@ -174,7 +212,7 @@ def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2,
                 return manifest
             log(f"[dataset] {root}: {len(todo)} of {len(tasks)} sequences to render on {executor.where}"
                 + (f" ({len(done)} already complete)" if done else ""))
-            _run(executor, root, todo, manifest, progress, retries, log)
+            _Run(executor, root, todo, manifest, progress, retries, log).run()
     finally:
         if executor is not None:
             executor.close()
