@@ -95,6 +95,17 @@ def resumed_manifest(root: Path, plan: Plan, tasks: list[Task], old: dict | None
     return manifest
 
 
+def checked_state(plan_path: Path, out_dir) -> tuple[Plan, list[Task], Path, dict, set[str], list[Task]]:
+    """(plan, tasks, dataset root, manifest, names complete, tasks left) after every check; writes nothing."""
+    plan = load_plan(plan_path)
+    tasks = plan_tasks(plan)
+    check_tasks(plan, tasks, f"plan {plan_path}")
+    root = Path(out_dir).resolve()
+    manifest = resumed_manifest(root, plan, tasks, existing_manifest(root, plan))
+    done = {e["name"] for e in manifest["sequences"] if e["complete"]}
+    return plan, tasks, root, manifest, done, [t for t in tasks if t.name not in done]
+
+
 def default_workers() -> int:
     """One worker per core this process may use."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
@@ -191,13 +202,7 @@ def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2,
     """
     check_options(workers, ray_address, retries)
     plan_path = Path(plan_path)
-    plan = load_plan(plan_path)
-    tasks = plan_tasks(plan)
-    check_tasks(plan, tasks, f"plan {plan_path}")
-    root = Path(out_dir).resolve()
-    manifest = resumed_manifest(root, plan, tasks, existing_manifest(root, plan))
-    done = {e["name"] for e in manifest["sequences"] if e["complete"]}
-    todo = [t for t in tasks if t.name not in done]
+    plan, tasks, root, manifest, done, todo = checked_state(plan_path, out_dir)
     progress = Progress(len(tasks), sum(t.frames for t in tasks), log, len(done),
                         sum(t.frames for t in tasks if t.name in done))
     # The executor first: a Ray cluster that is not there, or too small for one task, stops the run here.

@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from render.dataset.build import check_options, check_tasks, default_workers, existing_manifest, resumed_manifest
+from render.dataset.build import check_options, checked_state, default_workers
 from render.dataset.progress import clock
 from render.dataset.worker import launch
-from scenegen.dataset.plan import load_plan
 from scenegen.dataset.splits import SPLITS
-from scenegen.dataset.tasks import Task, plan_tasks
+from scenegen.dataset.tasks import Task
 from scenegen.errors import UserError
 
 CALIBRATION_FRAMES = 4
@@ -62,13 +61,7 @@ def _parallel_tasks(plan, workers: int | None, ray_address: str | None) -> tuple
 def dry_run(plan_path, out_dir, workers=None, ray_address=None, log=print) -> dict:
     """Print what build_dataset would render and how long it should take; writes nothing to out_dir."""
     check_options(workers, ray_address, 0)
-    plan = load_plan(plan_path)
-    tasks = plan_tasks(plan)
-    check_tasks(plan, tasks, f"plan {plan_path}")
-    root = Path(out_dir).resolve()
-    manifest = resumed_manifest(root, plan, tasks, existing_manifest(root, plan))
-    done = {e["name"] for e in manifest["sequences"] if e["complete"]}
-    todo = [t for t in tasks if t.name not in done]
+    plan, tasks, _, _, done, todo = checked_state(Path(plan_path), out_dir)
     log(f"[dataset] plan {plan.name} ({plan_path}): {len(tasks)} sequences, {sum(t.frames for t in tasks)} frames "
         f"at {plan.render.get('resolution', 'the default resolution')}")
     for t in tasks:
