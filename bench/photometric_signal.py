@@ -93,7 +93,8 @@ def main() -> None:
                 depth, valid = src.depth_at(t[1])
                 parallax = median_parallax_px(src.sequence.poses(), src.K[0, 0], float(np.median(depth[valid])), k)
                 rows.setdefault((kind, k), []).append({**e, "parallax_px": parallax})
-    print(f"{'trajectory':10s} {'offset':>6s} {'parallax px':>11s} {'true':>7s} {'depth signal':>12s} {'pose noise':>10s} {'signal/noise':>12s} {'n':>4s}")
+    print(f"{'trajectory':10s} {'offset':>6s} {'parallax px':>11s} {'true':>7s} {'depth signal':>12s} "
+          f"{'pose noise':>10s} {'signal/noise':>12s} {'n':>4s}")
     summary = {}
     for (kind, k), items in sorted(rows.items()):
         true = np.array([r["true"] for r in items])

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from eval.evaluate import EvalSettings, evaluate, format_table, predictor_source
-from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 from eval.output import write_metrics_doc
 from render.sequence import read_sequence
+from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 
 HELP = "evaluate a checkpoint against ground-truth depth"
 

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from eval.baselines import BASELINE_NAMES, baseline_prediction
-from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, aggregate, image_metrics, valid_pixels
 from render.sequence import Sequence
+from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, aggregate, image_metrics, valid_pixels
 from scenegen.errors import UserError
+from scenegen.spread import evenly_spread
 
 DepthSource = Callable[[Sequence, int], tuple[np.ndarray, np.ndarray | None]]
 
@@ -56,9 +57,8 @@ def frames_with_ground_truth(seq: Sequence, max_frames: int = 0) -> list[int]:
     if not positions:
         raise UserError(f"sequence {seq.folder} has no ground-truth depth; for a real sequence run "
                         f"`scenegen gt-real {seq.folder}` first")
-    if 0 < max_frames < len(positions):
-        picks = np.linspace(0, len(positions) - 1, max_frames).round().astype(int)
-        positions = [positions[k] for k in sorted(set(picks))]
+    if max_frames > 0:
+        positions = [positions[k] for k in evenly_spread(len(positions), max_frames)]
     return positions
 
 

@@ -26,6 +26,7 @@ from eval.seed_stats import combine_seeds, combine_worlds
 from eval.sgbm import sgbm_source
 from render.sequence import Sequence, read_sequence
 from scenegen.depth_metrics import valid_pixels
+from scenegen.spread import evenly_spread
 
 HEADLINE = "delta_1.25"
 PAPER_MAX_DEPTH = 100.0  # the paper truncates ground truth at 100 m; real tests are scored both ways
@@ -182,9 +183,8 @@ class PlanRunner:
             if name in self.datasets and split is None:
                 ref, split = f"{name}:train", "train"
             seqs = self.frames_of(ref) if split else [self.sequence(self.paths[name])]
-            picks = [(seq, int(i)) for seq in seqs
-                     for i in sorted(set(np.linspace(0, len(seq) - 1, max(1, min(len(seq), 12 // len(seqs) or 1))).round().astype(int)))]
-            frames = [seq.rgb(i) for seq, i in picks[:24]]
+            per_set = max(1, 12 // len(seqs))    # about 12 frames for the statistics, spread over the worlds
+            frames = [seq.rgb(i) for seq in seqs for i in evenly_spread(len(seq), per_set)][:24]
             stats = summarise_frames(frames)
             depths, per_frame, gt_frames = [], [], 0
             for seq in seqs:
@@ -333,8 +333,8 @@ class PlanRunner:
             for side in ("synthetic", "real"):
                 seqs = self.frames_of(f[side])
                 per_seq = max(1, n // len(seqs))
-                feats[side] = np.stack([pred.pooled_features(seq.rgb(int(i))) for seq in seqs
-                                        for i in sorted(set(np.linspace(0, len(seq) - 1, min(per_seq, len(seq))).round().astype(int)))])
+                feats[side] = np.stack([pred.pooled_features(seq.rgb(i))
+                                        for seq in seqs for i in evenly_spread(len(seq), per_seq)])
             # With a few dozen frames against 512 dimensions the distance is dominated by sampling noise, so it
             # is also given at matched counts next to its floor: the distance between two disjoint halves of
             # the synthetic frames (same domain), with k frames on each side of both.
@@ -377,15 +377,17 @@ class PlanRunner:
 
     def realism_section(self) -> dict:
         """[realism] synthetic = [...], real = [...] (tests or sequences): eval.realism against the whole real sets."""
+        from eval.realism.crops import CropSettings
         from eval.realism.measure import RealismSettings
         from eval.realism.report_section import realism_section
 
         table = self.plan.raw.get("realism")
-        if not table:
+        if not table or not self.plan.budget.realism:
             return {}
         synthetic = {col: folder for ref in table.get("synthetic", []) for col, folder in self.test_columns(ref, 0)}
         real = {ref: self.paths[split_reference(ref)[0]] for ref in table.get("real", [])}
-        settings = RealismSettings(seeds=int(table.get("seeds", 3)))
+        b = self.plan.budget
+        settings = RealismSettings(crop=CropSettings(size=b.realism_crop), seeds=b.realism_seeds)
         out = self.plan.runs / self.plan.budget_name / "realism-progress.json"
         return realism_section(synthetic, real, settings, self.plan.matrix.get("sim_only"),
                                self.plan.matrix.get("real_test"), progress=out, log=self.log)

@@ -56,7 +56,8 @@ def test_headline_names_best_real_model_margins_and_whether_synthetic_helped():
     # the same gap buried in noise is not called a help
     noisy = _group({"syn": [0.5] * 3, "real": [0.2, 0.9, 0.55], "mix": [0.56, 0.58, 0.60]})
     doc["groups"]["lewis"]["experiments"] = noisy
-    assert not headline_numbers(doc, {"synthetic_test": "syn:test", "real_test": "lewis", "real_only": "real"})["synthetic_helped"]
+    keys = {"synthetic_test": "syn:test", "real_test": "lewis", "real_only": "real"}
+    assert not headline_numbers(doc, keys)["synthetic_helped"]
 
 
 PLAN = """

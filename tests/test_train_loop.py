@@ -44,8 +44,8 @@ def _train_losses(run):
 
 
 def test_training_learns_depth_of_toy_world(sequence, tmp_path):
-    from scenegen.depth_metrics import image_metrics
     from render.sequence import read_sequence
+    from scenegen.depth_metrics import image_metrics
     from train.inference import load_predictor
     from train.trainer import train
 

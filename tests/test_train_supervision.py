@@ -27,7 +27,8 @@ def test_scale_invariant_log_loss_ignores_a_global_scale_and_metric_one_does_not
     valid = torch.rand(2, 1, 8, 12, generator=gen) > 0.2
     noisy = gt * torch.exp(0.1 * torch.randn(gt.shape, generator=gen))
     assert float(log_depth_loss(gt, gt, valid, 1.0)) == pytest.approx(0.0, abs=1e-6)
-    assert float(log_depth_loss(3.0 * noisy, gt, valid, 1.0)) == pytest.approx(float(log_depth_loss(noisy, gt, valid, 1.0)), rel=1e-4)
+    plain = float(log_depth_loss(noisy, gt, valid, 1.0))
+    assert float(log_depth_loss(3.0 * noisy, gt, valid, 1.0)) == pytest.approx(plain, rel=1e-4)
     assert float(log_depth_loss(3.0 * gt, gt, valid, 1.0)) == pytest.approx(0.0, abs=1e-6)
     assert float(log_depth_loss(3.0 * gt, gt, valid, 0.85)) == pytest.approx(0.15 * math.log(3.0) ** 2, rel=1e-4)
     # pixels outside `valid` do not count, whatever they hold

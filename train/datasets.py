@@ -12,6 +12,7 @@ from PIL import Image
 
 from render.sequence import Sequence, read_sequence
 from scenegen.errors import UserError
+from scenegen.spread import evenly_spread
 from train.augment import AugmentSettings, draw_params, identity_params
 from train.triplets import choose_frame_offset, runs, triplets_in_runs
 
@@ -64,7 +65,8 @@ class SequenceSource:
             valid = mask & np.isfinite(depth) & (depth > 0) & (depth < (self.sequence.max_depth or np.inf))
             if depth.shape != (self.height, self.width):
                 size = (self.width, self.height)
-                depth = np.asarray(Image.fromarray(depth.astype(np.float32), mode="F").resize(size, Image.Resampling.NEAREST))
+                depth = np.asarray(Image.fromarray(depth.astype(np.float32), mode="F").resize(size,
+                                                                                           Image.Resampling.NEAREST))
                 valid = np.asarray(Image.fromarray(valid).resize(size, Image.Resampling.NEAREST))
             self._cache[key] = (np.where(valid, depth, 0.0).astype(np.float32), valid.astype(bool))
         return self._cache[key]
@@ -77,10 +79,7 @@ class SequenceSource:
 
     def val_frames(self, limit: int) -> list[int]:
         """Up to `limit` held-out positions, evenly spread."""
-        held = list(range(self.split, len(self.sequence)))
-        if len(held) <= limit:
-            return held
-        return [held[i] for i in np.linspace(0, len(held) - 1, limit).round().astype(int)]
+        return [self.split + i for i in evenly_spread(len(self.sequence) - self.split, limit)]
 
 
 def median_depth(seq: Sequence) -> float | None:

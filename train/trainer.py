@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ from scenegen.atomic import atomic_write_json
 from scenegen.config import to_json
 from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, image_metrics
 from scenegen.errors import UserError
+from scenegen.spread import evenly_spread
 from train.augment import AugmentSettings
 from train.checkpoint import load_checkpoint, load_weights, network_options, save_checkpoint
 from train.config import TrainConfig, depth_output, depth_range, parse_resolution, translation_scale, validate
@@ -52,10 +52,11 @@ class Validator:
         self.data, self.cfg, self.settings = data, cfg, settings
         self.width, self.height = parse_resolution(cfg.resolution)
         if val_sequences:
-            self.depth_frames = [(seq, pos) for seq in val_sequences for pos in evenly_spread(len(seq), cfg.val_max_frames)]
+            self.depth_frames = [(seq, pos) for seq in val_sequences
+                                 for pos in evenly_spread(len(seq), cfg.val_max_frames)]
         else:
-            self.depth_frames = [(src.sequence, pos) for src in data.sources
-                                 if not src.is_real and src.sequence.has_depth() for pos in src.val_frames(cfg.val_max_frames)]
+            self.depth_frames = [(src.sequence, pos) for src in data.sources if not src.is_real and src.sequence.has_depth()
+                                 for pos in src.val_frames(cfg.val_max_frames)]
         self.has_triplets = any(src.val_triplets for src in data.sources)
         if self.depth_frames:
             self.metric, self.higher_is_better = "val_delta_1.25", True
@@ -111,13 +112,6 @@ class Validator:
 
 
 VAL_BATCH = 16
-
-
-def evenly_spread(n: int, limit: int) -> list[int]:
-    """Up to `limit` of the positions 0..n-1, evenly spread (all of them when n <= limit)."""
-    if n <= limit:
-        return list(range(n))
-    return sorted(set(np.linspace(0, n - 1, limit).round().astype(int).tolist()))
 
 
 def data_folders(cfg: TrainConfig) -> tuple[list[str], list[str]]:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 from eval.realism.figures import write_figures as realism_figures
 from eval.report import figures as F
 from eval.report.blocks import Num
+from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 
 HEADLINE = "delta_1.25"
 COLUMNS = ("delta_1.25", "delta_1.15", "delta_1.05", "l1_rel", "abs_rel", "sq_rel", "rmse", "rmse_log")
