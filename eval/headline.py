@@ -18,8 +18,8 @@ def _cell(agg: dict | None) -> dict | None:
             "n_images": agg.get("n_images"), "n_pixels": agg.get("n_pixels")}
 
 
-def _spread(cell: dict | None) -> float:
-    return (cell or {}).get("delta_std_seeds") or 0.0
+def _spread(cell: dict | None) -> float | None:
+    return (cell or {}).get("delta_std_seeds")
 
 
 def headline_numbers(doc: dict, matrix_keys: dict) -> dict:
@@ -61,9 +61,11 @@ def headline_numbers(doc: dict, matrix_keys: dict) -> dict:
         if with_synthetic:
             top = max(with_synthetic, key=lambda n: with_synthetic[n]["real"]["delta"])
             gain = with_synthetic[top]["real"]["delta"] - models[real_only]["real"]["delta"]
-            noise = max(_spread(with_synthetic[top]["real"]), _spread(models[real_only]["real"]))
+            spreads = [_spread(with_synthetic[top]["real"]), _spread(models[real_only]["real"])]
             out["best_with_synthetic"] = top
             out["synthetic_gain_over_real_only"] = gain
+            # A gain counts when it exceeds the larger spread over seeds; one seed has none to judge by (None).
+            noise = None if None in spreads else max(spreads)
             out["synthetic_gain_spread"] = noise
-            out["synthetic_helped"] = bool(gain > noise)
+            out["synthetic_helped"] = None if noise is None else bool(gain > noise)
     return out

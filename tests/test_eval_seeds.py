@@ -143,3 +143,11 @@ def test_folds_follow_runs_and_subsets_keep_frames(tmp_path):
     assert [f.index for f in sub.frames] == [10, 11, 12]
     assert np.array_equal(sub.rgb(1), seq.rgb(5)) and np.array_equal(sub.depth(0), seq.depth(4))
     assert json.loads((tmp_path / "fold" / "meta.json").read_text())["fold"] == 1
+
+
+def test_one_seed_cannot_say_whether_synthetic_data_helped():
+    experiments = {"syn": {"label": "s", "data": ["syn"]}, "real": {"label": "r", "real": ["lewis"], "data": []}}
+    real = _group({"syn": [0.7], "real": [0.5]})
+    doc = {"experiments": experiments, "groups": {"lewis": {"experiments": real, "baselines": {}}}}
+    h = headline_numbers(doc, {"synthetic_test": "syn:test", "real_test": "lewis", "real_only": "real"})
+    assert h["synthetic_gain_over_real_only"] == pytest.approx(0.2) and h["synthetic_helped"] is None

@@ -91,10 +91,11 @@ def headline_blocks(doc: dict) -> list:
             parts += [", ", Num("headline/best_margin_over_real_only"), " above the real-only model"]
         parts.append(".")
         if "synthetic_helped" in h:
-            parts += [f" Synthetic data {'helped' if h['synthetic_helped'] else 'did not measurably help'}: the best "
-                      f"model trained with synthetic frames ({h['best_with_synthetic']}) is ",
-                      Num("headline/synthetic_gain_over_real_only"), " above the real-only model on the real test, "
-                      "against a spread over seeds of ", Num("headline/synthetic_gain_spread"), "."]
+            verdict = {True: "helped", False: "did not measurably help", None: "cannot be judged with one seed"}
+            parts += [f" Synthetic data {verdict[h['synthetic_helped']]}: the best model trained with synthetic "
+                      f"frames ({h['best_with_synthetic']}) is ", Num("headline/synthetic_gain_over_real_only"),
+                      " above the real-only model on the real test, against a spread over seeds of ",
+                      Num("headline/synthetic_gain_spread"), "."]
         blocks.append(("p", parts))
     return blocks
 
