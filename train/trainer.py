@@ -79,7 +79,7 @@ class Validator:
 
     @torch.no_grad()
     def __call__(self, model: DepthPoseModel, device, recent_train_loss: float) -> dict[str, float]:
-        """{"value": the figure, plus "metric_delta_1.25" (unscaled) where depth frames are scored}."""
+        """{"value": the figure, plus "metric_delta_1.25" (unscaled) for a metric model (depth+pose)}."""
         model.eval()
         try:
             if self.depth_frames:
@@ -105,10 +105,12 @@ class Validator:
                 m = image_metrics(pred, gt, mask, max_depth=max_depth)
                 if m is not None:
                     scaled.append(m["delta_1.25"])
-                    metric.append(image_metrics(pred, gt, mask, max_depth=max_depth, median_scaling=False)["delta_1.25"])
+                    if self.cfg.supervision == "depth+pose":   # other models' scale is arbitrary
+                        unscaled = image_metrics(pred, gt, mask, max_depth=max_depth, median_scaling=False)
+                        metric.append(unscaled["delta_1.25"])
         if not scaled:
             return {"value": float("nan")}
-        return {"value": float(np.mean(scaled)), "metric_delta_1.25": float(np.mean(metric))}
+        return {"value": float(np.mean(scaled)), **({"metric_delta_1.25": float(np.mean(metric))} if metric else {})}
 
 
 VAL_BATCH = 16
