@@ -15,16 +15,7 @@ from render.sequence import read_sequence  # noqa: E402
 from scenegen.depth_metrics import image_metrics  # noqa: E402
 from train.config import TrainConfig  # noqa: E402
 
-pytestmark = [pytest.mark.torch, pytest.mark.slow]
-
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    """The shared 2-core machine is busy: one thread avoids OpenMP oversubscription."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = [pytest.mark.torch, pytest.mark.slow, pytest.mark.usefixtures("one_thread")]
 
 
 @pytest.fixture(scope="module")

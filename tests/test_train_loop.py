@@ -15,16 +15,7 @@ from train.config import TrainConfig  # noqa: E402
 from train.datasets import epoch_order  # noqa: E402
 from train.triplets import cut_after, runs, triplets_in_runs  # noqa: E402
 
-pytestmark = pytest.mark.torch
-
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    """The shared 2-core machine is busy: one thread avoids OpenMP oversubscription (several times faster)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = [pytest.mark.torch, pytest.mark.usefixtures("one_thread")]
 
 
 @pytest.fixture(scope="module")
