@@ -194,9 +194,9 @@ def _wall_edges(poly: Polygon) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def facade_relief(poly: Polygon, ground_z: float, top_z: float, tile_m: float, cols: int, rows: int,
-                  window_width: float, depth: float) -> Part:
-    """Pilasters between the window columns and bands at every floor, ``depth`` proud of the wall, so the
-    window texture of scenegen.textures ('windows') sits in reveals. Positions follow that texture's
+                  window_width: float, depth: float, pilasters: bool = True, bands: bool = True) -> Part:
+    """Pilasters between the window columns and/or bands at every floor, ``depth`` proud of the wall, so
+    the window texture of scenegen.textures ('windows') sits in reveals. Positions follow that texture's
     mapping: u = (position along the face's tangent) / tile_m, ``cols`` columns and ``rows`` storeys a tile."""
     col_w, storey = tile_m / cols, tile_m / rows
     pier = max((1.0 - window_width) * col_w * 0.8, 0.25)
@@ -207,7 +207,7 @@ def facade_relief(poly: Polygon, ground_z: float, top_z: float, tile_m: float, c
         length = b - a
         yaw = float(np.arctan2(t[1], t[0]))
         # pilasters at every column boundary strictly inside the edge
-        k = np.arange(np.ceil(a / col_w + 1e-6), np.floor(b / col_w - 1e-6) + 1)
+        k = np.arange(np.ceil(a / col_w + 1e-6), np.floor(b / col_w - 1e-6) + 1) if pilasters else np.zeros(0)
         for s in k * col_w:
             lam = (s - p @ t) / ((q - p) @ t)
             c = p + lam * (q - p) + n * depth / 2
@@ -216,7 +216,8 @@ def facade_relief(poly: Polygon, ground_z: float, top_z: float, tile_m: float, c
             yaws.append(yaw)
         # floor bands at every storey line above the ground floor
         mid = (p + q) / 2 + n * depth / 2
-        for z in ground_z + storey * np.arange(1, int((top_z - ground_z) / storey + 1e-6) + 1):
+        floors = np.arange(1, int((top_z - ground_z) / storey + 1e-6) + 1) if bands else np.zeros(0)
+        for z in ground_z + storey * floors:
             starts.append([mid[0], mid[1], min(z, top_z) - 0.3])
             sizes.append([length + depth, depth, 0.3])
             yaws.append(yaw)

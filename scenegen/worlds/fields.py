@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.ground import GroundVariation, draped_disc, field_lines, row_canopy, wandering_path
+from scenegen.worlds.ground import GroundVariation, draped_disc, field_lines, grass_relief, row_canopy, wandering_path
+from scenegen.worlds.noise import NoiseField
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.props import straight_strips
-from scenegen.worlds.shapes import concat_parts, lumpy_spheres, polyline_frames
+from scenegen.worlds.shapes import concat_parts, polyline_frames
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 
@@ -53,10 +54,10 @@ def add_field(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, te
     ground_kind = GROUND_OF.get(crop, crop)
     material = lib.pick(ground_kind, rng)
     piece = terrain.piece(quad_mask, lib.get(material).tile_m, angle)
-    coverage = rng.uniform(*COVERAGE[crop])
-    piece = piece.with_weights(variation.weights(rng, piece.vertices[:, :2], coverage))
+    weights = variation.pattern(rng, rng.uniform(*COVERAGE[crop]))
+    piece = piece.with_weights(weights(piece.vertices[:, :2]))
     asm.add("field", material, piece, name=f"field_{index:03d}")
-    info = {"crop": crop, "angle": angle, "material": material}
+    info = {"crop": crop, "angle": angle, "material": material, "weights": weights}
     x0, y0, x1, y1 = rect
     if crop == "maize":
         stand = lib.pick("maize", rng, 2)
@@ -92,29 +93,15 @@ def add_field(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, te
     return info
 
 
-def add_tussocks(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, rect,
-                 centre: np.ndarray, radius: float, density: float) -> int:
-    """Grass relief where the camera flies low: tussocks and clumps of long grass (low lumpy mounds,
-    0.2-0.6 m high) on the part of a grassland field within ``radius`` of ``centre`` (the point of
-    interest), ``density`` per square metre. Returns how many."""
-    x0, y0, x1, y1 = rect
-    lo = np.maximum([x0 + 1.0, y0 + 1.0], centre - radius)
-    hi = np.minimum([x1 - 1.0, y1 - 1.0], centre + radius)
-    if np.any(hi <= lo):
-        return 0
-    n = int(rng.poisson(density * np.prod(hi - lo)))
-    xy = rng.uniform(lo, hi, (n, 2))
-    xy = xy[np.linalg.norm(xy - centre, axis=1) < radius]
-    if len(xy) == 0:
-        return 0
-    r = rng.uniform(0.25, 0.6, len(xy))
-    h = r * rng.uniform(0.5, 1.0, len(xy))
-    g = terrain.height_at(xy)
-    clumps = lib.pick("tussock", rng, 2)
-    part = lumpy_spheres(rng, np.c_[xy, g + 0.1 * h], np.c_[r, r, h], lib.get(clumps).tile_m, level=0,
-                         roughness=0.35, flatten=1.0, weights=rng.random((len(xy), 1)))
-    asm.add("grass", clumps, part)
-    return len(xy)
+def add_grass_relief(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, rect,
+                     info: dict, centre: np.ndarray, radius: float) -> None:
+    """Uneven pasture near the point of interest, where orbits fly low (scenegen.worlds.ground.grass_relief)
+    on a grassland field described by add_field's ``info``."""
+    bumps = NoiseField(rng, 2000.0, rng.uniform(1.5, 3.0), octaves=2)
+    material = info["material"]
+    part = grass_relief(terrain, rect, centre, radius, lib.get(material).tile_m, info["angle"], info["weights"],
+                        bumps, rng.uniform(0.12, 0.25))
+    asm.add("grass", material, part)
 
 
 def _puddles(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, rect, count: int) -> None:

@@ -36,12 +36,20 @@ class GroundVariation:
         """Weights (N,) in [0, 1] at xy (N, 2): patches of the partner covering about ``coverage`` of the
         area (soft edges over a few metres), plus ``mottle`` of fine noise everywhere. Each call shifts
         the noise by a random offset, so neighbouring fields do not share their patches."""
+        return self.pattern(rng, coverage, mottle)(xy)
+
+    def pattern(self, rng: np.random.Generator, coverage: float, mottle: float = 0.25):
+        """The weight function xy (N, 2) -> (N,) of one field (one random offset): what ``weights`` samples,
+        for pieces that must match the field's own weights (grass relief laid over it)."""
         offset = rng.uniform(0.0, self.period, 2)
-        value = self.coarse(xy + offset)
         # the noise is roughly normal around 0.53 with a spread of 0.13: place the threshold for the coverage
         threshold = 0.53 + 0.13 * float(ndtri(1.0 - float(np.clip(coverage, 0.01, 0.99))))
-        patches = smoothstep(threshold - 0.05, threshold + 0.05, value)
-        return np.clip((1.0 - mottle) * patches + mottle * self.fine(xy + offset), 0.0, 1.0)
+
+        def at(xy: np.ndarray) -> np.ndarray:
+            patches = smoothstep(threshold - 0.05, threshold + 0.05, self.coarse(xy + offset))
+            return np.clip((1.0 - mottle) * patches + mottle * self.fine(xy + offset), 0.0, 1.0)
+
+        return at
 
 
 # ------------------------------------------------------------------ crops with relief
@@ -111,6 +119,32 @@ def wandering_path(rng: np.random.Generator, rect, margin: float, bends: int = 3
     s = np.linspace(0.0, 1.0, 24 * (bends + 1))
     # ends at the sides; in between the natural spline may swing a little beyond the control rectangle
     return CubicSpline(t, ctrl, axis=0, bc_type="natural")(s)
+
+
+def grass_relief(terrain: Terrain, rect, centre: np.ndarray, radius: float, tile_m: float, angle: float,
+                 weights, bumps: NoiseField, amplitude: float, cell_m: float = 0.5) -> Part:
+    """Grass relief where the camera flies low: a fine sheet (``cell_m``) over the part of a field within
+    ``radius`` of ``centre``, a few centimetres above the ground and bumped up by up to ``amplitude``
+    (noise ``bumps``: tussocks, ruts, uneven pasture), flat again towards its edges. It carries the
+    field's own UVs (``angle``, ``tile_m``, as Terrain.piece) and blend ``weights`` (a function of xy), so it
+    joins the field below it without a seam."""
+    x0, y0, x1, y1 = rect
+    lo = np.maximum([x0, y0], np.asarray(centre) - radius)
+    hi = np.minimum([x1, y1], np.asarray(centre) + radius)
+    if np.any(hi - lo < 4 * cell_m):
+        return Part.empty()
+    xs, ys = np.arange(lo[0], hi[0] + 1e-9, cell_m), np.arange(lo[1], hi[1] + 1e-9, cell_m)
+    xy = np.stack(np.meshgrid(xs, ys), -1)                                  # rows along y, columns along x
+    edge = np.minimum(np.minimum(xy[..., 0] - lo[0], hi[0] - xy[..., 0]), np.minimum(xy[..., 1] - lo[1], hi[1] - xy[..., 1]))
+    inside = np.clip(1.0 - np.linalg.norm(xy - centre, axis=-1) / radius, 0.0, 1.0)
+    taper = smoothstep(0.0, 4.0, edge) * smoothstep(0.0, 0.15, inside)
+    z = terrain.height_at(xy) + 0.03 + amplitude * taper * bumps(xy)
+    ca, sa = np.cos(angle), np.sin(angle)
+    uv = np.stack([ca * xy[..., 0] + sa * xy[..., 1], -sa * xy[..., 0] + ca * xy[..., 1]], -1) / tile_m
+    part = grid_surface(np.concatenate([xy, z[..., None]], -1), uv)
+    # grid_surface winds d(row) x d(col) = y x x: pointing down; turn the faces up
+    part = Part(part.vertices, part.faces[:, ::-1], part.uvs)
+    return part.with_weights(weights(part.vertices[:, :2]))
 
 
 # ------------------------------------------------------------------ draped pieces

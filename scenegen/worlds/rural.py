@@ -13,7 +13,7 @@ from scenegen.worlds.buildings import flat_surface
 from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.environment import draw_environment
 from scenegen.worlds.farmstead import FarmPlan, build_farmstead, plan_farmstead
-from scenegen.worlds.fields import add_field, add_tussocks, choose_crop, choose_landscape
+from scenegen.worlds.fields import add_field, add_grass_relief, choose_crop, choose_landscape
 from scenegen.worlds.ground import GroundVariation, wandering_path, worn_strip
 from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.infrastructure import power_line
@@ -34,7 +34,7 @@ ROAD_LIFT_M = 0.08
 TRACK_LIFT_M = 0.06
 POI_REACH_M = 100.0
 LOD_DISTANCE_M = 220.0
-TUSSOCK_RADIUS_M = 70.0         # grass relief this close to the point of interest          # trees farther than this from the point of interest get fewer leaf clusters
+RELIEF_RADIUS_M = 50.0          # grass relief this close to the point of interest          # trees farther than this from the point of interest get fewer leaf clusters
 GRASSLAND = ("meadow", "grass", "hay_meadow")
 WOODLAND_SHARE = {"pasture": (0.25, 0.4), "woodland": (0.45, 0.65)}     # arable: WorldConfig.woodland_fraction
 # blend weights across a farm track, right edge to left edge: grass on the verges and on the middle strip
@@ -119,6 +119,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     n_woods = min(len(free), max(1, int(round(woodland_share * len(pieces)))))
     wooded = set(int(i) for i in r["woods"].choice(free, size=n_woods, replace=False)) if free else set()
     crops: dict[int, str] = {}
+    field_info: dict[int, dict] = {}
     trees = []
     for i, rect in enumerate(pieces):
         x0, y0, x1, y1 = rect
@@ -133,7 +134,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
             candidates.append(Candidate("tree_group", centre, "woodlot"))
             continue
         crops[i] = choose_crop(r["fields"], landscape)
-        add_field(asm, lib, r["fields"], terrain, variation, i, rect, mask, crops[i])
+        field_info[i] = add_field(asm, lib, r["fields"], terrain, variation, i, rect, mask, crops[i])
 
     # ---- the farm yards' ground: lawn in the garden, sand in the paddock, gravel elsewhere
     _yard_ground(asm, lib, r["farms"], terrain, variation, plans, qx, qy, yard_mask)
@@ -208,7 +209,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep])
     for i, crop in crops.items():          # grass relief around the point of interest, where orbits fly low
         if crop in ("meadow", "grass"):
-            add_tussocks(asm, lib, r["ground"], terrain, pieces[i], np.asarray(poi.xy), TUSSOCK_RADIUS_M, 0.25)
+            add_grass_relief(asm, lib, r["ground"], terrain, pieces[i], field_info[i], np.asarray(poi.xy), RELIEF_RADIUS_M)
 
     # ---- bales on mown and harvested fields, machines at work, a power line along the road
     rp = r["props"]

@@ -75,13 +75,16 @@ def _facade(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, poly
     """Depth on the walls: relief (pilasters and bands, or thin mullions on glass), balconies, shop fronts."""
     wall = lib.get(wall_mat)
     cols, rows = int(wall.params.get("cols", 4)), int(wall.params.get("rows", 4))
-    if glazed:
-        relief = facade_relief(poly, ground_z, top_z, wall.tile_m, cols, rows, 0.97, 0.12)
-    elif rng.random() < 0.75:
-        relief = facade_relief(poly, ground_z, top_z, wall.tile_m, cols, rows, wall.params.get("width", 0.5),
-                               rng.uniform(0.18, 0.35))
-    else:
+    # one kind of relief a building: pilasters (or mullions on glass) or floor bands; both at once make a
+    # grid of small sunlit and shaded facets that 4 samples a pixel cannot resolve (BENCHMARKS.md)
+    style = "pilasters" if glazed else str(rng.choice(["bands", "bands", "pilasters", "none"]))
+    if style == "none":
         relief = None
+    elif glazed:
+        relief = facade_relief(poly, ground_z, top_z, wall.tile_m, cols, rows, 0.97, 0.12, bands=False)
+    else:
+        relief = facade_relief(poly, ground_z, top_z, wall.tile_m, cols, rows, wall.params.get("width", 0.5),
+                               rng.uniform(0.15, 0.3), pilasters=style == "pilasters", bands=style == "bands")
     if relief is not None:
         asm.add("facade", lib.plain(wall_mat), relief)
     if not glazed and storeys >= 3 and storeys <= 12 and rng.random() < 0.35:
