@@ -136,3 +136,14 @@ def test_bf16_training_runs_and_learns_like_fp32(sequence, tmp_path):
     assert all(np.isfinite(losses["bf16"]))
     assert np.mean(losses["bf16"][-3:]) < 0.9 * np.mean(losses["bf16"][:3])
     assert losses["bf16"][0] == pytest.approx(losses["fp32"][0], rel=0.02)  # same start, up to bf16 rounding
+
+
+def test_a_fresh_run_does_not_append_to_the_log_of_one_that_died_before_its_first_checkpoint(sequence, tmp_path):
+    from train.trainer import train
+
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "metrics.jsonl").write_text(json.dumps({"kind": "train", "step": 1, "loss": 9.0}) + "\n")
+    train(_cfg(sequence, out, max_steps=2, batch_size=3), log=lambda s: None)
+    records = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert records[0]["kind"] == "start" and 9.0 not in [r.get("loss") for r in records]

@@ -258,6 +258,7 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
     steps_per_epoch = math.ceil(items_per_epoch / cfg.batch_size)
     total_steps = min(cfg.max_steps or 10 ** 12, cfg.epochs * steps_per_epoch)
     if step == 0 and procs.is_main:
+        metrics.truncate_after(-1)   # a run that died before its first checkpoint left a log: start it afresh
         metrics.append({"kind": "start", "step": 0, "architecture": ARCHITECTURE, "validation": validator.metric,
                         "validation_higher_is_better": validator.higher_is_better,
                         "supervision": cfg.supervision, "depth_output": model.depth_output,
