@@ -22,15 +22,19 @@ def add_arguments(parser) -> None:
     parser.add_argument("--budget", default="full", help="budget table of the plan: smoke (minutes) or full")
     parser.add_argument("--out", required=True, metavar="DIR", help="report folder (report.html, report.md, "
                                                                      "metrics.json, figures/)")
+    parser.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="trainings run at once, each in its own process with an equal share of the cores")
 
 
-def build_report(plan_path, budget: str, out, log=print) -> Path:
+def build_report(plan_path, budget: str, out, log=print, workers: int = 1) -> Path:
     """Everything is computed and drawn in a temporary folder; only then does it replace out's files."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out} is a file; choose a folder")
     plan = load_plan(plan_path, budget)
-    doc, arrays = run_plan(plan, log)
+    if workers < 1:
+        raise UserError(f"--workers {workers} must be at least 1")
+    doc, arrays = run_plan(plan, log, workers)
     doc = json_ready(doc)
     out.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
@@ -51,7 +55,7 @@ def build_report(plan_path, budget: str, out, log=print) -> Path:
 
 
 def run(args) -> int:
-    out = build_report(args.plan, args.budget, args.out)
+    out = build_report(args.plan, args.budget, args.out, workers=args.workers)
     print(f"wrote {out / 'report.html'}, report.md, metrics.json and figures/")
     return 0
 

@@ -7,11 +7,14 @@ The result is one JSON-ready document (the report's metrics.json) plus what the 
 
 from __future__ import annotations
 
+import os
 import platform
 import subprocess
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
+from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +49,21 @@ def _references(plan: Plan) -> list[str]:
         if plan.features.get(key):
             refs.append(plan.features[key])
     return list(dict.fromkeys(refs))
+
+
+def run_training(cfg) -> Path:
+    """Train one run (in this process or a pool worker); returns its best.pt, or last.pt where none was kept."""
+    from train.trainer import train
+
+    run = train(cfg, log=lambda m: None)
+    return run / "best.pt" if (run / "best.pt").is_file() else run / "last.pt"
+
+
+def torch_threads(n: int) -> None:
+    """Pool-worker initialiser: torch on n threads (workers share the cores instead of oversubscribing them)."""
+    import torch
+
+    torch.set_num_threads(n)
 
 
 def cached_source(predictor):
@@ -127,11 +145,11 @@ class PlanRunner:
         return [self.sequence(folder) for _, folder in self.test_columns(ref, i)]
 
     # -- training ----------------------------------------------------------------------------------
-    def _train(self, out: Path, data: list[str], real: list[str], mix, init: Path | None, steps: int, epochs: int,
-               seed: int, supervision: str = "none", extra: dict | None = None) -> Path:
+    def _train_config(self, out: Path, data: list[str], real: list[str], mix, init: Path | None, steps: int,
+                      epochs: int, seed: int, supervision: str = "none", extra: dict | None = None):
+        """The TrainConfig of a run still to train (recorded as a command), or the checkpoint of a finished one."""
         from train.config import TrainConfig
         from train.runlog import MetricsLog
-        from train.trainer import train
 
         best, last = out / "best.pt", out / "last.pt"
         if MetricsLog(out / "metrics.jsonl").finished() and (best.is_file() or last.is_file()):
@@ -150,21 +168,62 @@ class PlanRunner:
             ["--init", cfg.init] if cfg.init else []) + (["--resume"] if cfg.resume else [])
         self.commands.append(" ".join(cmd))
         self.log("training: " + " ".join(cmd))
-        run = train(cfg, log=lambda m: None)
-        return best if (run / "best.pt").is_file() else run / "last.pt"
+        return cfg
+
+    def _train(self, *args, **kwargs) -> Path:
+        job = self._train_config(*args, **kwargs)
+        return job if isinstance(job, Path) else run_training(job)
+
+    def _job(self, name: str, i: int):
+        """The training job (TrainConfig or finished checkpoint) of experiment `name` for seed index i; its
+        --init must be trained already."""
+        exp: Experiment = self.plan.experiments[name]
+        init = self.checkpoints[(exp.init, i)] if exp.init else None
+        b = self.plan.budget
+        steps, epochs = (b.finetune_steps * b.finetune_epochs, b.finetune_epochs) if init else (b.max_steps, b.epochs)
+        seed = self.plan.seeds[i]
+        return self._train_config(self.plan.run_dir(name, seed), self.train_folders(exp.data, i),
+                                  self.train_folders(exp.real, i), exp.mix, init, steps, epochs, seed,
+                                  exp.supervision, exp.train)
 
     def checkpoint(self, name: str, i: int = 0) -> Path:
         key = (name, i)
         if key not in self.checkpoints:
             exp: Experiment = self.plan.experiments[name]
-            init = self.checkpoint(exp.init, i) if exp.init else None
-            b = self.plan.budget
-            steps, epochs = (b.finetune_steps * b.finetune_epochs, b.finetune_epochs) if init else (b.max_steps, b.epochs)
-            seed = self.plan.seeds[i]
-            self.checkpoints[key] = self._train(self.plan.run_dir(name, seed), self.train_folders(exp.data, i),
-                                                self.train_folders(exp.real, i), exp.mix, init, steps, epochs, seed,
-                                                exp.supervision, exp.train)
+            if exp.init:
+                self.checkpoint(exp.init, i)
+            job = self._job(name, i)
+            self.checkpoints[key] = job if isinstance(job, Path) else run_training(job)
         return self.checkpoints[key]
+
+    def train_all(self, workers: int = 1) -> None:
+        """Train every experiment for every seed. Runs whose --init is not trained yet wait for a later wave;
+        within a wave up to `workers` runs train at once, each in a process of its own with an equal share of
+        the cores (a run's numbers do not depend on what else runs; its thread count may change them in the
+        last digits)."""
+        todo = [(n, i) for i in range(len(self.plan.seeds)) for n in self.plan.experiments]
+        while todo:
+            ready = [k for k in todo if not self.plan.experiments[k[0]].init
+                     or (self.plan.experiments[k[0]].init, k[1]) in self.checkpoints]
+            if workers <= 1:
+                for key in ready:
+                    self.checkpoint(*key)
+            else:
+                jobs = {}
+                for key in ready:
+                    job = self._job(*key)
+                    if isinstance(job, Path):
+                        self.checkpoints[key] = job
+                    else:
+                        jobs[key] = job
+                if jobs:
+                    threads = max(1, (os.cpu_count() or 1) // workers)
+                    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=get_context("spawn"),
+                                             initializer=torch_threads, initargs=(threads,)) as pool:
+                        futures = {key: pool.submit(run_training, cfg) for key, cfg in jobs.items()}
+                        for key, future in futures.items():
+                            self.checkpoints[key] = future.result()
+            todo = [k for k in todo if k not in ready]
 
     def predictor(self, name: str, i: int = 0):
         from train.inference import load_predictor
@@ -436,12 +495,13 @@ def _versions() -> dict:
     return out
 
 
-def run_plan(plan: Plan, log=print) -> tuple[dict, dict]:
-    """(report document for metrics.json, arrays for the figures)."""
+def run_plan(plan: Plan, log=print, workers: int = 1) -> tuple[dict, dict]:
+    """(report document for metrics.json, arrays for the figures); `workers` trainings run at once."""
     t0 = time.time()
     r = PlanRunner(plan, log)
     r.prepare_data()
-    for i in range(len(plan.seeds)):     # train everything first: a checkpoint that fails to load stops here
+    r.train_all(workers)
+    for i in range(len(plan.seeds)):     # everything trained: a checkpoint that fails to load stops here
         for name in plan.experiments:
             r.predictor(name, i)
     data, data_arrays = r.data_section()

@@ -113,7 +113,8 @@ def smoke_report(tmp_path_factory):
     root = tmp_path_factory.mktemp("report")
     plan = root / "plan.toml"
     plan.write_text(PLAN.format(root=root, lewis=LEWIS.resolve()))
-    assert main(["report", "--plan", str(plan), "--budget", "smoke", "--out", str(root / "out")]) == 0
+    # Two trainings at a time, each in a process of its own (the pool path of `--workers`).
+    assert main(["report", "--plan", str(plan), "--budget", "smoke", "--out", str(root / "out"), "--workers", "2"]) == 0
     return root, plan
 
 
