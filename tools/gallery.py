@@ -1,6 +1,6 @@
 """Render the README gallery with the project itself: the six scene x trajectory pairs, the worlds of an
-older commit beside today's (RGB and colour-mapped depth), under a row of real drone photos; written to
-docs/gallery/.
+older commit beside today's (RGB and colour-mapped depth), under a row of real drone photos and above
+an oblique photo flight beside a real photo; written to docs/gallery/.
 
     .venv/bin/python tools/gallery.py                               # new frames; old ones from docs/gallery/old
     git worktree add /tmp/scenegen-old ad73ae3                        # once: the commit to compare with
@@ -34,6 +34,8 @@ from train.colormap import colorize_depth  # noqa: E402
 
 SHOTS = [("rural", "orbit", 1), ("rural", "flyover", 2), ("rural", "forward", 3),
          ("urban", "orbit", 4), ("urban", "forward", 7), ("urban", "flyover", 5)]
+# a photo flight as the real photos were taken, beside one of them (max depth 300 m: they see farther)
+PHOTO_SHOT = ("rural", "orbit", 2, "oblique-photo", 300.0, "lewis/images/img_4236.jpg")
 FRAMES = 4                      # each shot shows its last frame
 REAL = ["lewis/images/img_4116.jpg", "lewis/images/img_4204.jpg", "caliterra/images/IMG_9380.jpg"]
 
@@ -58,10 +60,11 @@ def render_old(tree: Path, scene: str, traj: str, seed: int, resolution: str, tm
     return seq.rgb(len(seq) - 1)
 
 
-def render_new(scene: str, traj: str, seed: int, resolution: str, samples: int | None, tmp: str):
+def render_new(scene: str, traj: str, seed: int, resolution: str, samples: int | None, tmp: str,
+               preset: str = "default", max_depth: float = 100.0):
     """(RGB, colour-mapped depth, max depth) of the last frame of a shot rendered by this checkout."""
     cfg = RenderConfig(scene=scene, trajectory=traj, seed=seed, frames=FRAMES, resolution=resolution,
-                       out=f"{tmp}/{scene}-{traj}")
+                       out=f"{tmp}/{scene}-{traj}-{preset}", flight_preset=preset, max_depth=max_depth)
     if samples:
         cfg.samples = samples
     seq = read_sequence(render_sequence(cfg, quiet=True))
@@ -73,12 +76,12 @@ def render_new(scene: str, traj: str, seed: int, resolution: str, samples: int |
     return seq.rgb(i), coloured, seq.max_depth
 
 
-def real_photos(root: Path, width: int, height: int) -> list[np.ndarray]:
-    """The reference photos, centre-cropped to the frames' aspect ratio and resized to them."""
+def real_photos(root: Path, width: int, height: int, names: list[str]) -> list[np.ndarray]:
+    """Real photos (paths under root), centre-cropped to the frames' aspect ratio and resized to them."""
     import cv2
 
     out = []
-    for rel in REAL:
+    for rel in names:
         path = root / rel
         if not path.is_file():
             continue
@@ -101,8 +104,9 @@ def main() -> None:
     out = Path(args.out)
     (out / "old").mkdir(parents=True, exist_ok=True)
     width, height = (int(v) for v in args.resolution.lower().split("x"))
-    real = real_photos(Path(args.real), width, height)
-    rows = len(SHOTS) + (1 if real else 0)
+    real = real_photos(Path(args.real), width, height, REAL)
+    photo = real_photos(Path(args.real), width, height, [PHOTO_SHOT[5]])
+    rows = len(SHOTS) + (1 if real else 0) + 1
     fig, axes = plt.subplots(rows, 3, figsize=(12, 2.5 * rows))
     with tempfile.TemporaryDirectory() as tmp:
         if real:
@@ -126,6 +130,18 @@ def main() -> None:
             for ax in axes[row]:
                 ax.axis("off")
             print(f"[gallery] {scene} {traj} done", file=sys.stderr, flush=True)
+        scene, traj, seed, preset, max_depth, name = PHOTO_SHOT
+        rgb, depth, max_depth = render_new(scene, traj, seed, args.resolution, args.samples, tmp, preset, max_depth)
+        row = rows - 1
+        if photo:
+            axes[row, 0].imshow(photo[0])
+        axes[row, 0].set_title(f"real: {name.split('/')[0]} {Path(name).stem}", fontsize=8)
+        axes[row, 1].imshow(rgb)
+        axes[row, 1].set_title(f"{scene} {traj}, seed {seed}, --flight-preset {preset}: now", fontsize=8)
+        axes[row, 2].imshow(depth)
+        axes[row, 2].set_title(f"now: depth 0-{max_depth:g} m", fontsize=8)
+        for ax in axes[row]:
+            ax.axis("off")
     fig.tight_layout()
     fig.savefig(out / "gallery.png", dpi=100)
     print(f"wrote {out / 'gallery.png'}")

@@ -97,7 +97,7 @@ KINDS: dict[str, MaterialKind] = {
     "flat_roof": MaterialKind("noise", (0.48, 0.47, 0.45), (0.34, 0.34, 0.33), 5.0, 0.85, params={"cells": 10, "contrast": 1.0}, wet=True, tint=0.15, partner="roof_stained"),
     "roof_gravel": MaterialKind("noise", (0.60, 0.58, 0.54), (0.44, 0.43, 0.40), 1.5, 0.9, params={"cells": 20, "contrast": 1.6}, wet=True, tint=0.1, partner="roof_stained"),
     "roof_stained": MaterialKind("noise", (0.34, 0.34, 0.32), (0.26, 0.27, 0.25), 4.0, 0.8, params={"cells": 8, "contrast": 1.2}, wet=True),
-    "solar": MaterialKind("tiles", (0.06, 0.08, 0.16), (0.55, 0.57, 0.60), 1.0, 0.12, params={"count": 6, "grout": 0.05}, tint=0.05),
+    "solar": MaterialKind("tiles", (0.05, 0.07, 0.13), (0.45, 0.47, 0.50), 1.0, 0.35, params={"count": 6, "grout": 0.05}, tint=0.05),
     "concrete": MaterialKind("noise", (0.68, 0.67, 0.64), (0.55, 0.55, 0.53), 4.0, 0.85, params={"cells": 6, "contrast": 0.7}, wet=True),
     "stone_wall": MaterialKind("tiles", (0.58, 0.55, 0.50), (0.36, 0.34, 0.30), 1.0, 0.9, params={"count": 3, "grout": 0.12}, tint=0.12),
     "silo_metal": MaterialKind("stripes", (0.72, 0.74, 0.75), (0.55, 0.57, 0.58), 2.0, 0.45, 0.45, params={"rows": 6, "soil": 0.4, "vertical": 1}),
