@@ -4,7 +4,8 @@ A synthetic ``make`` table is a render request (scene, trajectory, seed, frames,
 engine; engine "raycast" uses the engine-free world of eval.raycast_scene). A real ``make`` table names
 a folder of photos and a run of them: ``photos``, ``first``, ``count``, ``width``, ``fx`` (focal length
 in pixels at the photos' own width), ``cut_gap`` (a jump in the file number larger than this starts a
-new segment) and ``gt`` (run `gt-real` on it: true for test sets).
+new segment), ``gt`` (run `gt-real` on it: true for test sets) and ``matching`` (gt-real's: exhaustive or
+sequential; by default exhaustive up to 30 photos).
 """
 
 from __future__ import annotations
@@ -91,7 +92,7 @@ def _make_real(entry: SequenceEntry, budget: Budget, log) -> None:
     make_real_sequence(photos, entry.path, width, float(make["fx"]),
                        segments_from_numbers(photos, int(make.get("cut_gap", 4))))
     if make.get("gt", False):
-        matching = "exhaustive" if len(photos) <= 30 else "sequential"
+        matching = make.get("matching") or ("exhaustive" if len(photos) <= 30 else "sequential")
         stats = compute_real_ground_truth(entry.path, GtRealOptions(matching=matching), log=log)
         log(f"gt-real {entry.name}: {stats['registered_frames']}/{stats['frames']} frames registered, "
             f"{stats['depth_pixels_per_frame']:.0f} depth pixels per frame")
