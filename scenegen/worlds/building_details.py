@@ -282,7 +282,7 @@ def shop_fronts(rng: np.random.Generator, poly: Polygon, ground_z: float, storey
     _, f = box_template(bottom=True)
     for wall_point, length, yaw, n, z in awnings:
         t = np.array([np.cos(yaw), np.sin(yaw)])
-        # a thin slab from the shop front (0.35 m out, height z) sloping down to 1.6 m out
+        # a thin slab from the shop front (0.35 m out, height z) sloping down by 0.5 m to 1.9 m out
         near, far = wall_point - n * 0.75, wall_point + n * 0.8
         quad = [near - t * length / 2, near + t * length / 2, far + t * length / 2, far - t * length / 2]
         heights = [z, z, z - 0.5, z - 0.5]
