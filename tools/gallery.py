@@ -93,6 +93,15 @@ def real_photos(root: Path, width: int, height: int, names: list[str]) -> list[n
     return out
 
 
+def draw_row(axes, left, left_title: str, rgb, rgb_title: str, depth, depth_title: str) -> None:
+    """One gallery row: a reference (an old frame or a real photo; may be missing), today's frame, its depth."""
+    for ax, image, title in zip(axes, (left, rgb, depth), (left_title, rgb_title, depth_title)):
+        if image is not None:
+            ax.imshow(image)
+        ax.set_title(title, fontsize=8)
+        ax.axis("off")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolution", default="384x224")
@@ -120,28 +129,14 @@ def main() -> None:
             if args.old_tree:
                 write_png(old_png, render_old(Path(args.old_tree), scene, traj, seed, args.resolution, tmp))
             rgb, depth, max_depth = render_new(scene, traj, seed, args.resolution, args.samples, tmp)
-            if old_png.is_file():
-                axes[row, 0].imshow(read_rgb(old_png))
-            axes[row, 0].set_title(f"{scene} {traj}, seed {seed}: before (commit ad73ae3)", fontsize=8)
-            axes[row, 1].imshow(rgb)
-            axes[row, 1].set_title(f"{scene} {traj}, seed {seed}: now", fontsize=8)
-            axes[row, 2].imshow(depth)
-            axes[row, 2].set_title(f"now: depth 0-{max_depth:g} m (near yellow, far blue; sky black)", fontsize=8)
-            for ax in axes[row]:
-                ax.axis("off")
+            draw_row(axes[row], read_rgb(old_png) if old_png.is_file() else None,
+                     f"{scene} {traj}, seed {seed}: before (commit ad73ae3)", rgb, f"{scene} {traj}, seed {seed}: now",
+                     depth, f"now: depth 0-{max_depth:g} m (near yellow, far blue; sky black)")
             print(f"[gallery] {scene} {traj} done", file=sys.stderr, flush=True)
         scene, traj, seed, preset, max_depth, name = PHOTO_SHOT
         rgb, depth, max_depth = render_new(scene, traj, seed, args.resolution, args.samples, tmp, preset, max_depth)
-        row = rows - 1
-        if photo:
-            axes[row, 0].imshow(photo[0])
-        axes[row, 0].set_title(f"real: {name.split('/')[0]} {Path(name).stem}", fontsize=8)
-        axes[row, 1].imshow(rgb)
-        axes[row, 1].set_title(f"{scene} {traj}, seed {seed}, --flight-preset {preset}: now", fontsize=8)
-        axes[row, 2].imshow(depth)
-        axes[row, 2].set_title(f"now: depth 0-{max_depth:g} m", fontsize=8)
-        for ax in axes[row]:
-            ax.axis("off")
+        draw_row(axes[rows - 1], photo[0] if photo else None, f"real: {name.split('/')[0]} {Path(name).stem}", rgb,
+                 f"{scene} {traj}, seed {seed}, --flight-preset {preset}: now", depth, f"now: depth 0-{max_depth:g} m")
     fig.tight_layout()
     fig.savefig(out / "gallery.png", dpi=100)
     print(f"wrote {out / 'gallery.png'}")
