@@ -29,7 +29,7 @@ from scenegen.worlds.heights import height_grid
 
 WALL_CATEGORIES = ("building",)
 FREE_STANDING_CATEGORIES = ("ground", "road", "sidewalk", "kerb", "park", "path", "water", "marking", "track",
-                            "tramline", "tyre_track", "wet_patch", "field", "crop", "hedge", "fence", "tree",
+                            "tramline", "tyre_track", "wet_patch", "field", "crop", "grass", "hedge", "fence", "tree",
                             "wall", "pool", "power_pole", "power_line", "car", "vehicle", "prop", "street_light",
                             "street_furniture", "horizon")
 EAVES_M = 3.0               # a part this far outside the walls' footprint still belongs to them (awnings)

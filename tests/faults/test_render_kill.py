@@ -92,10 +92,12 @@ def _killed_run(root: Path, seq: Path, rng: np.random.Generator, remaining: int)
     proc = subprocess.Popen(_argv(root, seq), stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
                             env=_env(), cwd=root)
     lines = []
-    if remaining <= 1 or rng.random() < 0.25:
+    if remaining <= 2 or rng.random() < 0.25:
         time.sleep(rng.uniform(0.3, 2.5))
     else:
-        after = int(rng.integers(1, remaining))        # kill after this many frames of this run, before the last
+        # kill after this many frames of this run; the delay below may let one more finish, and at least one
+        # must stay missing for the final run to resume
+        after = int(rng.integers(1, remaining - 1))
         for line in proc.stderr:
             if line.startswith("[render] frame"):
                 lines.append(line)
