@@ -4,7 +4,8 @@ Layout (see experiments/domain_gap.toml for a complete example)::
 
     title = "..."; runs = "runs/domain-gap"; data_dir = "data/domain-gap"; seeds = [0, 1, 2]
     [budget.<name>]        training/eval sizes; "smoke" and "full" are the usual two (may override seeds and
-                           datasets = {<dataset> = "<dataset plan>"})
+                           datasets = {<dataset> = "<dataset plan>"}, and choose a subset of the
+                           experiments: experiments = [...])
     [datasets.<name>]      plan = "<scenegen dataset plan>": many worlds with short flights, split by world
     [sequences.<name>]     kind = "synthetic" | "real"; path = folder (optional); make = {...} (optional);
                            folds = k (real: cross-validation by runs of frames, see below)
@@ -62,6 +63,8 @@ class Budget:
     realism: bool = True                # run the [realism] block (a smoke budget's few tiny frames cannot)
     realism_crop: int = 64              # crop side of the realism block at the common scale
     realism_seeds: int = 3              # classifier seeds of the realism block
+    experiments: list[str] = field(default_factory=list)  # non-empty: only these experiments are trained and
+                                        # reported ([matrix] mixes and [features] models keep those among them)
 
 
 @dataclass
@@ -185,6 +188,31 @@ def _experiment(name: str, entry: dict, sequences: dict, datasets: dict) -> Expe
     return exp
 
 
+def _budget_experiments(budget: str, chosen: list[str], experiments: dict, raw: dict) -> dict:
+    """The experiments a budget's experiments = [...] keeps (with what each is fine-tuned from); [matrix]
+    mixes and [features] models in raw are narrowed to them, and every other section must name a kept one."""
+    _require_names(f"[budget.{budget}] experiments", chosen, experiments, "experiment")
+    kept = {name: experiments[name] for name in chosen}
+    for exp in kept.values():
+        if exp.init and exp.init not in kept:
+            raise UserError(f"plan: [budget.{budget}] experiments keeps {exp.name!r} but not {exp.init!r}, "
+                            f"which it is fine-tuned from; add {exp.init!r}")
+    matrix, features = raw.get("matrix", {}), raw.get("features", {})
+    if "mixes" in matrix:
+        matrix["mixes"] = [m for m in matrix["mixes"] if m in kept]
+    if "models" in features:
+        features["models"] = [m for m in features["models"] if m in kept]
+    refs = [("[matrix] " + k, matrix.get(k)) for k in ("sim_only", "real_only", "finetuned")]
+    refs += [("[generalisation] model", raw.get("generalisation", {}).get("model")),
+             ("[sgbm] compare", raw.get("sgbm", {}).get("compare")),
+             ("[qualitative] model", raw.get("qualitative", {}).get("model"))]
+    for where, name in refs:
+        if name is not None and name not in kept:
+            raise UserError(f"plan: {where} names experiment {name!r}, which [budget.{budget}] experiments "
+                            f"leaves out; keep it there")
+    return kept
+
+
 def load_plan(path: str | Path, budget: str = "full") -> Plan:
     """Read and check a plan file; relative paths are taken from the current folder."""
     path = Path(path)
@@ -224,6 +252,8 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
     for exp in experiments.values():
         if exp.init:
             _require_names(f"experiment {exp.name!r} (init)", [exp.init], experiments, "experiment")
+    if b.experiments:
+        experiments = _budget_experiments(budget, b.experiments, experiments, raw)
     seeds = [int(s) for s in (b.seeds or raw.get("seeds") or [raw.get("seed", 0)])]
     if len(set(seeds)) != len(seeds):
         raise UserError(f"plan: seeds {seeds} repeat a seed; every training seed must be different")

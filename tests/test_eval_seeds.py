@@ -108,6 +108,28 @@ def test_plan_seeds_datasets_folds_and_experiment_settings(tmp_path):
     assert quick.run_dir("a", 7) == quick.runs / "quick" / "a"   # one seed: no seed folder
 
 
+FEW = """[budget.few]
+experiments = {chosen}
+[experiments.ft]
+init = "a"
+real = ["lewis"]
+[features]
+synthetic = "syn:test"
+real = "lewis"
+models = ["a", "b"]
+"""
+
+
+def test_a_budget_may_train_a_subset_of_the_experiments(tmp_path):
+    few = _load(tmp_path, FEW.format(chosen='["a", "ft"]'), budget="few")
+    assert list(few.experiments) == ["a", "ft"] and few.features["models"] == ["a"]
+    assert list(_load(tmp_path, FEW.format(chosen='["a", "ft"]')).experiments) == ["a", "b", "ft"]
+    with pytest.raises(UserError, match="fine-tuned from"):
+        _load(tmp_path, FEW.format(chosen='["ft"]'), budget="few")
+    with pytest.raises(UserError, match="does not define"):
+        _load(tmp_path, FEW.format(chosen='["a", "zzz"]'), budget="few")
+
+
 @pytest.mark.parametrize("extra, message", [
     ("[experiments.c]\ndata = [\"syn\"]\nsupervision = \"metric\"", "supervision"),
     ("[experiments.c]\ndata = [\"syn\"]\ntrain = { out = \"x\" }", "TrainConfig"),
