@@ -19,7 +19,9 @@ pytestmark = pytest.mark.torch
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
-    """A briefly trained checkpoint (its depth varies over the image, unlike an untrained one) and its data."""
+    """A briefly trained checkpoint and its data. 40 steps, not fewer: after 12 the prediction was nearly flat
+    (spread 1.4 % of its mean), and int8 rounding then decides the correlation (0.977 on one machine, > 0.98
+    on another); after 40 the depth varies by a third across the image."""
     root = tmp_path_factory.mktemp("int8")
     seq = write_analytic_sequence(root / "toy", width=96, height=64, frames=10)
     threads = torch.get_num_threads()
@@ -28,7 +30,7 @@ def trained(tmp_path_factory):
         from train.trainer import train
 
         run = train(TrainConfig(data=[str(seq)], out=str(root / "run"), resolution="96x64", batch_size=4,
-                                max_steps=12, epochs=100, val_fraction=0.0, val_every=1000, log_every=1000),
+                                max_steps=40, epochs=100, val_fraction=0.0, val_every=1000, log_every=1000),
                     log=lambda s: None)
     finally:
         torch.set_num_threads(threads)
@@ -51,7 +53,7 @@ def test_int8_export_agrees_with_pytorch(trained, tmp_path):
         assert q.shape == p.shape == rgb.shape[:2]
         assert np.median(np.abs(q - p) / p) < 0.02
         assert np.corrcoef(q.ravel(), p.ravel())[0, 1] > 0.98  # the image's depth structure survives
-        assert p.std() / p.mean() > 0.01  # ... and there is structure to survive
+        assert p.std() / p.mean() > 0.1  # ... and there is structure to survive
 
 
 def test_predict_with_onnx_writes_what_the_checkpoint_writes(trained, tmp_path):
