@@ -128,6 +128,8 @@ def test_a_budget_may_train_a_subset_of_the_experiments(tmp_path):
         _load(tmp_path, FEW.format(chosen='["ft"]'), budget="few")
     with pytest.raises(UserError, match="does not define"):
         _load(tmp_path, FEW.format(chosen='["a", "zzz"]'), budget="few")
+    with pytest.raises(UserError, match="leaves out"):
+        _load(tmp_path, FEW.format(chosen='["a", "ft"]') + '[qualitative]\nmodel = "b"\n', budget="few")
 
 
 @pytest.mark.parametrize("extra, message", [
