@@ -22,7 +22,7 @@ import torch  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 
 from train.config import parse_resolution  # noqa: E402
-from train.datasets import open_source  # noqa: E402
+from train.datasets import open_folder  # noqa: E402
 from train.losses import masked_mean, min_reprojection, photometric_error  # noqa: E402
 from train.triplets import median_parallax_px  # noqa: E402
 from train.warp import pose_vector_to_matrix, relative_pose, warp_to_reference  # noqa: E402
@@ -83,7 +83,7 @@ def main() -> None:
     for folder in folders:
         kind = Path(folder).name.split("-")[1] if "-" in Path(folder).name else "?"
         for k in args.offsets:
-            src = open_source(folder, width, height, k, 0.03, 0.0, False)
+            src = open_folder(folder, width, height, k, 0.03, 0.0, False)
             if not src.train_triplets:
                 continue
             rng = np.random.default_rng([k, len(rows)])

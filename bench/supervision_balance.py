@@ -38,7 +38,7 @@ def main() -> None:
     cfg = TrainConfig(data=args.data, resolution=args.resolution, batch_size=args.batch_size,
                       supervision=args.supervision, val_fraction=0.0)
     torch.manual_seed(0)
-    data, _ = build_data(cfg)
+    data, _, _ = build_data(cfg)
     model = build_model(cfg).train()
     settings = ObjectiveSettings(supervision=cfg.supervision, depth_weight=1.0)
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)

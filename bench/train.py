@@ -20,7 +20,7 @@ import torch
 
 from train.analytic_scene import write_analytic_sequence
 from train.augment import AugmentSettings
-from train.datasets import TripletData, open_source
+from train.datasets import TripletData, open_folder
 from train.networks import DepthOnly, DepthPoseModel
 from train.objective import ObjectiveSettings, training_loss
 
@@ -30,7 +30,7 @@ ROUNDS = 3  # timed rounds per training measurement: the best and the mean are p
 
 def bench_train(seq: Path, width: int, height: int, batch: int, steps: int, device: str,
                 bf16: bool = False) -> tuple[float, float]:
-    src = open_source(str(seq), width, height, 1, 0.03, 0.0, False)
+    src = open_folder(str(seq), width, height, 1, 0.03, 0.0, False)
     data = TripletData([src], [], None, 0, AugmentSettings())
     model = DepthPoseModel().to(device).train()
     opt = torch.optim.Adam(model.parameters(), lr=2e-4)

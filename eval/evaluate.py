@@ -136,9 +136,12 @@ def evaluate(sequences: list[Sequence], source: DepthSource, settings: EvalSetti
 
 
 def predictor_source(predictor) -> DepthSource:
-    """A DepthSource from train.inference.DepthPredictor (dense: no holes)."""
+    """A DepthSource from a train.inference predictor: each frame shown to the model at the model's angular
+    resolution with the sequence's camera; the pixels the model did not see (cropped away) are not scored, for
+    the model nor for the trivial baselines beside it."""
     def source(seq: Sequence, position: int):
-        return predictor.predict(seq.rgb(position)), None
+        depth, seen = predictor.predict_seen(seq.rgb(position), seq.intrinsics)
+        return depth, (None if seen.all() else seen)
     return source
 
 

@@ -392,7 +392,7 @@ class PlanRunner:
             for side in ("synthetic", "real"):
                 seqs = self.frames_of(f[side])
                 per_seq = max(1, n // len(seqs))
-                feats[side] = np.stack([pred.pooled_features(seq.rgb(i))
+                feats[side] = np.stack([pred.pooled_features(seq.rgb(i), seq.intrinsics)
                                         for seq in seqs for i in evenly_spread(len(seq), per_seq)])
             # With a few dozen frames against 512 dimensions the distance is dominated by sampling noise, so it
             # is also given at matched counts next to its floor: the distance between two disjoint halves of
@@ -426,7 +426,8 @@ class PlanRunner:
                     pred = self.predictor(s["compare"], 0)
 
                     def on_sgbm_pixels(sq, pos, pred=pred):
-                        return pred.predict(sq.rgb(pos)), masks[pos]
+                        depth, seen = pred.predict_seen(sq.rgb(pos), sq.intrinsics)
+                        return depth, masks[pos] & seen
 
                     same = evaluate([seq], on_sgbm_pixels, EvalSettings(max_frames=self.plan.budget.eval_frames,
                                                                         baselines=False))
@@ -473,9 +474,9 @@ class PlanRunner:
                 for tag, r in (("best", best), ("worst", worst)):
                     pos = pos_of[r["frame"]]
                     gt, mask = load_ground_truth(seq, pos)
-                    pred = self.predictor(model, 0).predict(seq.rgb(pos))
+                    pred, seen = self.predictor(model, 0).predict_seen(seq.rgb(pos), seq.intrinsics)
                     arrays[key].append({"tag": tag, "frame": r["frame"], "rgb": seq.rgb(pos), "pred": pred * r["scale"],
-                                        "gt": gt, "valid": valid_pixels(gt, mask, sequence_max_depth(seq)),
+                                        "seen": seen, "gt": gt, "valid": valid_pixels(gt, mask, sequence_max_depth(seq)),
                                         HEADLINE: r[HEADLINE]})
         return section, arrays
 

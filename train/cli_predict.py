@@ -1,8 +1,12 @@
-"""`scenegen predict`: depth for every image of a folder -> DIR/depth/<stem>.exr and DIR/color/<stem>.png."""
+"""`scenegen predict`: depth for every image of a folder -> DIR/depth/<stem>.exr, DIR/mask/<stem>.png (255 where
+the model saw the pixel) and DIR/color/<stem>.png. Each image is shown to the model at the model's angular
+resolution (train/model_camera.py), with its camera from cameras.json, EXIF or the flags."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+import numpy as np
 
 from render.exr import write_depth_exr
 from render.images import list_images, read_rgb, write_png
@@ -17,33 +21,54 @@ def add_arguments(parser) -> None:
     model.add_argument("--onnx", metavar="FILE", help="a model written by `scenegen export` (float32 or int8), "
                                                       "run by onnxruntime on the CPU")
     parser.add_argument("--images", required=True, metavar="DIR", help="folder of images (e.g. a sequence's rgb/)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="writes DIR/depth/*.exr and DIR/color/*.png")
+    parser.add_argument("--out", required=True, metavar="DIR", help="writes DIR/depth/*.exr, DIR/mask/*.png and "
+                                                                    "DIR/color/*.png")
+    camera = parser.add_mutually_exclusive_group()
+    camera.add_argument("--focal-px", type=float, default=0.0, metavar="F",
+                        help="the images' focal length in pixels at their own width (default: the sequence's "
+                             "cameras.json or the photos' EXIF)")
+    camera.add_argument("--hfov-deg", type=float, default=0.0, metavar="DEG",
+                        help="the images' horizontal field of view (instead of --focal-px)")
     parser.add_argument("--colorbar", action="store_true", help="add a colour bar (metres) to the PNGs")
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"], help="default: cpu")
 
 
 def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool = False, device: str = "cpu",
-                   log=print, onnx: str | None = None) -> list[Path]:
+                   log=print, onnx: str | None = None, focal_px: float = 0.0, hfov_deg: float = 0.0) -> list[Path]:
     from train.colormap import colorize_depth, depth_range, with_colorbar
+    from train.image_cameras import FolderCameras
     from train.inference import OnnxPredictor, load_predictor
 
     folder, out = Path(images), Path(out)
     if not folder.is_dir():
         raise UserError(f"--images {folder} is not a folder")
+    if focal_px < 0 or not 0 <= hfov_deg < 180:
+        raise UserError("--focal-px must be a positive focal length in pixels and --hfov-deg an angle below 180")
     paths = list_images(folder)
     if not paths:
         raise UserError(f"folder {folder} holds no images (.jpg, .png, .tif)")
     predictor = OnnxPredictor(onnx) if onnx else load_predictor(checkpoint, device)
-    written = []
+    cameras = FolderCameras(folder, focal_px, hfov_deg)
+    if predictor.camera is None:
+        log("the model records no camera (trained before cameras were recorded): images are resized to its "
+            f"{predictor.resolution[0]}x{predictor.resolution[1]} as it was trained")
+    written, sources = [], set()
     for i, p in enumerate(paths):
         try:
             rgb = read_rgb(p)
+            intr, source = cameras(p)
         except OSError as exc:
             raise UserError(f"image {p} cannot be read ({exc.__class__.__name__}); remove or replace it") from exc
-        depth = predictor.predict(rgb)
+        if source not in sources and predictor.camera is not None:
+            sources.add(source)
+            log(f"{p.name}: camera from {source}" + ("" if intr else f"; assuming the model's "
+                f"{predictor.camera.hfov_deg:.1f} deg horizontal field of view (give --focal-px or --hfov-deg)"))
+        depth, seen = predictor.predict_seen(rgb, intr)
+        depth = np.where(seen, depth, 0.0).astype(np.float32)
         write_depth_exr(out / "depth" / f"{p.stem}.exr", depth)
-        near, far = depth_range(depth)
-        colour = colorize_depth(depth, near, far)
+        write_png(out / "mask" / f"{p.stem}.png", np.where(seen, 255, 0).astype(np.uint8))
+        near, far = depth_range(depth[seen] if seen.any() else depth)
+        colour = np.where(seen[..., None], colorize_depth(depth, near, far), 0).astype(np.uint8)
         write_png(out / "color" / f"{p.stem}.png", with_colorbar(colour, near, far) if colorbar else colour)
         written.append(out / "depth" / f"{p.stem}.exr")
         if (i + 1) % 20 == 0 or i + 1 == len(paths):
@@ -52,5 +77,6 @@ def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool
 
 
 def run(args) -> int:
-    predict_folder(args.checkpoint, args.images, args.out, args.colorbar, args.device, onnx=args.onnx)
+    predict_folder(args.checkpoint, args.images, args.out, args.colorbar, args.device, onnx=args.onnx,
+                   focal_px=args.focal_px, hfov_deg=args.hfov_deg)
     return 0

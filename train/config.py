@@ -10,6 +10,7 @@ from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
 from train.supervision import SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
+DATA_RESOLUTION = "data"  # --resolution data: the training frames' own size
 
 
 @dataclass
@@ -24,7 +25,8 @@ class TrainConfig:
     mix: float | None = None          # probability that a batch element comes from --real; None: plain union
     out: str = "runs/train"
     preset: str = ""                  # "", "paper", "cpu-small" (192x96), "cpu-tiny" (96x64): see PRESETS
-    resolution: str = "384x224"
+    resolution: str = "384x224"       # WxH, or "data": the size of the (first) training sequence's frames
+    hfov_deg: float = 0.0             # the model's horizontal field of view; 0: the training sequences' (median)
     epochs: int = 20
     max_steps: int = 0                # 0: no limit (epochs decide)
     batch_size: int = 20
@@ -86,7 +88,10 @@ HELP_TEXTS = {
     "mix": "probability that each batch element is drawn from the --real sets",
     "out": "run folder (config.json, metrics.jsonl, last.pt, best.pt, curves.png)",
     "preset": f"named settings for resolution and batch size: {', '.join(PRESETS)}",
-    "resolution": "training resolution WxH, both multiples of 32",
+    "resolution": "training resolution WxH, both multiples of 32, or 'data': the size of the training frames "
+                  "(train at the target's aspect: frames of another aspect are cropped, never squashed)",
+    "hfov_deg": "horizontal field of view of the model's camera in degrees (0 = the training sequences' own); every "
+                "frame is resized by the focal ratio and centre-cropped to it",
     "max_steps": "stop after this many steps (0 = run all epochs)",
     "frame_offset": "frames between reference and matching images (0 = chosen per sequence from the poses)",
     "init": "checkpoint to start from (fine-tuning)",
@@ -138,7 +143,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     """Check values a person could get wrong; returns cfg unchanged."""
     import math
 
-    parse_resolution(cfg.resolution)
+    if cfg.resolution != DATA_RESOLUTION:
+        parse_resolution(cfg.resolution)
     # Numbers the optimiser, the losses and the augmentation take as they are: NaN, infinity or a value out of
     # range would fail late (a traceback from Adam, a NaN loss, a crash in a worker) instead of here.
     for flag, value, ok, rule in (
@@ -154,6 +160,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
             ("--contrast", cfg.contrast, 0 <= cfg.contrast < 1, "at least 0 and below 1"),
             ("--saturation", cfg.saturation, 0 <= cfg.saturation < 1, "at least 0 and below 1"),
             ("--hue", cfg.hue, 0 <= cfg.hue <= 0.5, "between 0 and 0.5"),
+            ("--hfov-deg", cfg.hfov_deg, 0 <= cfg.hfov_deg < 170, "0 (from the data) or an angle below 170"),
             ("--val-fraction", cfg.val_fraction, 0 <= cfg.val_fraction < 1, "at least 0 and below 1"),
             ("--min-depth", cfg.min_depth, cfg.min_depth >= 0, "0 or more metres"),
             ("--max-depth", cfg.max_depth, cfg.max_depth >= 0, "0 or more metres"),

@@ -1,6 +1,7 @@
-"""Training data from sequence folders: frames resized to the training resolution (cached), triplets per
-sequence with a held-out run of frames, the epoch order (with --mix), and batches of triplets (with the
-reference's exact depth and the triplet's camera poses where a synthetic sequence has them)."""
+"""Training data from sequence folders: frames brought to the model's camera (train/model_camera.py: resized by
+the focal ratio, at least enough to fill the training size, and centre-cropped; cached), triplets per sequence
+with a held-out run of frames, the epoch order (with --mix), and batches of triplets (with the reference's exact
+depth and the triplet's camera poses where a synthetic sequence has them)."""
 
 from __future__ import annotations
 
@@ -8,12 +9,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
-from PIL import Image
 
 from render.sequence import Sequence, read_sequence
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 from train.augment import AugmentSettings, draw_params, identity_params
+from train.model_camera import ModelCamera, Placement, canvas_intrinsics, place_depth, place_rgb, placement
 from train.triplets import choose_frame_offset, runs, triplets_in_runs
 
 DEPTH_SAMPLE_FRAMES = 3  # frames whose median depth sets the automatic frame offset
@@ -26,6 +27,7 @@ class SequenceSource:
     sequence: Sequence
     width: int
     height: int
+    placement: Placement            # how the sequence's frames sit on the model's canvas
     offset: int
     split: int                      # positions >= split are held out for validation
     train_triplets: list[tuple[int, int, int]]
@@ -35,11 +37,11 @@ class SequenceSource:
 
     @property
     def K(self) -> np.ndarray:
-        """(3, 3) intrinsics at the training resolution."""
-        return self.sequence.intrinsics.scaled(self.width, self.height).K
+        """(3, 3) intrinsics of the frames as the model sees them (resized and cropped)."""
+        return canvas_intrinsics(self.sequence.intrinsics, self.placement).K
 
     def frame(self, pos: int) -> np.ndarray:
-        """(H, W, 3) uint8 frame at the training resolution (antialiased resize, cached)."""
+        """(H, W, 3) uint8 frame on the model's canvas (antialiased resize and centre crop, cached)."""
         if pos not in self._cache:
             rgb = self.sequence.rgb(pos)
             intr = self.sequence.intrinsics
@@ -47,14 +49,11 @@ class SequenceSource:
                 raise UserError(f"frame {self.sequence.frames[pos].rgb} of {self.sequence.folder} is "
                                 f"{rgb.shape[1]}x{rgb.shape[0]} but cameras.json says {intr.width}x{intr.height}; "
                                 f"all images of a sequence must have one size (re-import it)")
-            if rgb.shape[:2] != (self.height, self.width):
-                rgb = np.asarray(Image.fromarray(rgb).resize((self.width, self.height), Image.Resampling.BILINEAR,
-                                                             reducing_gap=2.0))
-            self._cache[pos] = rgb
+            self._cache[pos] = place_rgb(rgb, self.placement)
         return self._cache[pos]
 
     def depth_at(self, pos: int) -> tuple[np.ndarray, np.ndarray]:
-        """(H, W) float32 planar depth and (H, W) bool validity of a frame at the training resolution.
+        """(H, W) float32 planar depth and (H, W) bool validity of a frame on the model's canvas.
 
         Nearest-neighbour resampling (PIL's NEAREST takes the source pixel whose area holds the target pixel's
         centre), so every value is an exact depth of the surface seen near that pixel, never a blend across an
@@ -63,11 +62,7 @@ class SequenceSource:
         if key not in self._cache:
             depth, mask = self.sequence.depth(pos), self.sequence.mask(pos)
             valid = mask & np.isfinite(depth) & (depth > 0) & (depth < (self.sequence.max_depth or np.inf))
-            if depth.shape != (self.height, self.width):
-                size = (self.width, self.height)
-                depth = np.asarray(Image.fromarray(depth.astype(np.float32), mode="F").resize(size,
-                                                                                           Image.Resampling.NEAREST))
-                valid = np.asarray(Image.fromarray(valid).resize(size, Image.Resampling.NEAREST))
+            depth, valid = place_depth(depth, valid, self.placement)
             self._cache[key] = (np.where(valid, depth, 0.0).astype(np.float32), valid.astype(bool))
         return self._cache[key]
 
@@ -94,12 +89,32 @@ def median_depth(seq: Sequence) -> float | None:
     return float(np.median(values)) if values else None
 
 
-def open_source(folder: str, width: int, height: int, frame_offset: int, target_flow: float,
-                val_fraction: float, is_real: bool) -> SequenceSource:
-    """Read a sequence folder and prepare its triplets; a sequence too short for one triplet is a UserError."""
+def read_training_sequence(folder: str) -> Sequence:
+    """A sequence folder to train on (one with no frames is a UserError)."""
     seq = read_sequence(folder)
     if len(seq) == 0:
         raise UserError(f"sequence {folder} has no frames; import or render it again")
+    return seq
+
+
+def choose_model_camera(sequences: list[Sequence], width: int, height: int, hfov_deg: float = 0.0,
+                        init: ModelCamera | None = None) -> ModelCamera:
+    """The camera the model is trained for at width x height: a field of view given (hfov_deg > 0), else the
+    --init checkpoint's camera at this size, else the median focal length of the training sequences after each is
+    scaled to fill width x height (the first group given: the synthetic sequences where there are any)."""
+    if hfov_deg > 0:
+        return ModelCamera.from_hfov(hfov_deg, width, height)
+    if init is not None and (init.width, init.height) == (width, height):
+        return init
+    focals = [q.intrinsics.fx * max(width / q.intrinsics.width, height / q.intrinsics.height) for q in sequences]
+    f = float(np.median(focals))
+    return ModelCamera(width, height, f, f)
+
+
+def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_flow: float,
+                val_fraction: float, is_real: bool) -> SequenceSource:
+    """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError."""
+    folder = seq.folder
     poses = None if any(f.camera_to_world is None for f in seq.frames) else seq.poses()
     intr = seq.intrinsics
     offset = frame_offset or choose_frame_offset(poses, intr.fx, intr.width, median_depth(seq), target_flow)
@@ -113,7 +128,15 @@ def open_source(folder: str, width: int, height: int, frame_offset: int, target_
     if not train_t:
         raise UserError(f"sequence {folder} has no run of {2 * offset + 1} frames without a cut for frame offset "
                         f"{offset}; give more frames or a smaller --frame-offset")
-    return SequenceSource(seq, width, height, offset, split, train_t, val_t, is_real)
+    where = placement(intr, camera, cover=True)
+    return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real)
+
+
+def open_folder(folder: str, width: int, height: int, frame_offset: int = 0, target_flow: float = 0.03,
+                val_fraction: float = 0.0, is_real: bool = False) -> SequenceSource:
+    """One sequence folder on its own camera at width x height (benchmarks and tests)."""
+    seq = read_training_sequence(folder)
+    return open_source(seq, choose_model_camera([seq], width, height), frame_offset, target_flow, val_fraction, is_real)
 
 
 def epoch_order(n_synthetic: int, n_real: int, mix: float | None, seed: int, epoch: int) -> list[tuple[int, int]]:

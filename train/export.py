@@ -10,6 +10,7 @@ import torch
 
 from scenegen.atomic import atomic_path
 from train.checkpoint import load_checkpoint, model_from_checkpoint
+from train.inference import DepthPredictor, checkpoint_camera
 from train.networks import DepthOnly
 from train.quantize import calibration_batches, quantize_int8
 
@@ -26,8 +27,10 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
 
     record = load_checkpoint(checkpoint)
     width, height = record["resolution"]
-    batches = calibration_batches(int8_calibration, (width, height), calibration_images) if int8_calibration else None
-    net = DepthOnly(model_from_checkpoint(record, checkpoint)).eval()
+    model = model_from_checkpoint(record, checkpoint)
+    predictor = DepthPredictor(model, (width, height), "cpu", camera=checkpoint_camera(record))
+    batches = calibration_batches(int8_calibration, predictor, calibration_images) if int8_calibration else None
+    net = DepthOnly(model).eval()
     dummy = torch.rand(1, 3, height, width)
     onnx_path = Path(onnx_path)
     with atomic_path(onnx_path) as tmp:
@@ -36,13 +39,14 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
                           opset_version=OPSET, dynamo=False)
         if batches is not None:
             quantize_int8(tmp, tmp, batches)
-        model = onnx.load(str(tmp))
+        exported = onnx.load(str(tmp))
         precision = f"int8 (static, calibrated on {len(batches)} images)" if batches is not None else "float32"
         for key, value in {"architecture": record["architecture"], "resolution": json.dumps([width, height]),
                            "input": "image (1, 3, H, W) RGB in [0, 1]", "output": "depth (1, 1, H, W) metres",
                            "min_depth": str(record["min_depth"]), "max_depth": str(record["max_depth"]),
-                           "depth_output": record.get("depth_output", "disparity"), "precision": precision}.items():
-            entry = model.metadata_props.add()
+                           "depth_output": record.get("depth_output", "disparity"), "precision": precision,
+                           **({"camera": json.dumps(record["camera"])} if record.get("camera") else {})}.items():
+            entry = exported.metadata_props.add()
             entry.key, entry.value = key, value
-        onnx.save(model, str(tmp))
+        onnx.save(exported, str(tmp))
     return onnx_path

@@ -1,4 +1,7 @@
-"""Depth inference from a checkpoint: numpy images in, depth in metres (model scale) out, at the input's resolution."""
+"""Depth inference from a checkpoint or an exported model: numpy images in, depth in metres (model scale) out, on
+the input's own pixels. Every image is shown to the model at the model's angular resolution and aspect
+(train/model_camera.py): resized by the focal ratio, centre-cropped or padded, never squashed; the pixels the
+model did not see come back masked."""
 
 from __future__ import annotations
 
@@ -7,62 +10,106 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
+from scenegen.camera import Intrinsics
 from scenegen.errors import UserError
 from train.checkpoint import load_checkpoint, model_from_checkpoint
+from train.model_camera import (ModelCamera, Placement, depth_to_input, intrinsics_for_image, place_images,
+                                placement, squash_placement)
 from train.networks import DepthOnly
 
 
-def images_to_tensor(images: list[np.ndarray], size_wh: tuple[int, int], device) -> torch.Tensor:
-    """List of (H, W, 3) uint8 (same size) -> (B, 3, h, w) float in [0, 1] resized (antialiased) to size_wh."""
-    shapes = {im.shape for im in images}
+def images_to_tensor(images: list[np.ndarray], device) -> torch.Tensor:
+    """List of (H, W, 3) uint8 (same size) -> (B, 3, H, W) float in [0, 1]."""
+    shapes = {np.shape(im) for im in images}
     if len(shapes) != 1:
         raise UserError(f"images of different sizes in one batch ({sorted(shapes)}); predict them one by one")
     arr = np.stack([np.asarray(im) for im in images])
     if arr.ndim != 4 or arr.shape[-1] != 3 or arr.dtype != np.uint8:
         raise UserError(f"images must be (H, W, 3) uint8, got {arr.shape} {arr.dtype}")
-    x = torch.from_numpy(arr).to(device).permute(0, 3, 1, 2).float() / 255.0
-    w, h = size_wh
-    if x.shape[-2:] != (h, w):
-        x = F.interpolate(x, size=(h, w), mode="bilinear", align_corners=False, antialias=True)
-    return x
+    return torch.from_numpy(arr).to(device).permute(0, 3, 1, 2).float() / 255.0
 
 
-def to_input_size(depth: torch.Tensor, size_hw: tuple[int, int]) -> list[np.ndarray]:
-    """(B, 1, h, w) depth -> list of (H, W) float32 arrays, bilinearly resized to the input images' size."""
-    if depth.shape[-2:] != tuple(size_hw):
-        depth = F.interpolate(depth, size=tuple(size_hw), mode="bilinear", align_corners=False)
-    return [d[0].float().cpu().numpy().astype(np.float32) for d in depth]
+class CameraAwarePredictor:
+    """What every predictor shares: where an input image goes on the model's canvas and how the depth comes back.
+
+    ``resolution`` is the model's (W, H); ``camera`` its ModelCamera, or None for a checkpoint that records none
+    (trained before cameras were recorded: such a model is shown images squashed to its size, as it was trained).
+    Subclasses give ``_depth((B, 3, H, W) canvas) -> (B, 1, H, W) depth``."""
+
+    resolution: tuple[int, int]
+    camera: ModelCamera | None
+    device = torch.device("cpu")
+
+    def placement_for(self, width: int, height: int, intrinsics: Intrinsics | None = None) -> Placement:
+        """The placement of a (width x height) image of camera `intrinsics` (None: unknown focal length: the model's
+        horizontal field of view is assumed across the image's width)."""
+        if self.camera is None:
+            return squash_placement(width, height, *self.resolution)
+        if intrinsics is None:
+            intrinsics, _ = intrinsics_for_image(width, height, None, self.camera)
+        elif (intrinsics.width, intrinsics.height) != (width, height):
+            intrinsics = intrinsics.scaled(width, height)
+        return placement(intrinsics, self.camera)
+
+    def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    @torch.no_grad()
+    def predict_batch_seen(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None
+                           ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Same-size (H, W, 3) uint8 images of one camera -> [(depth (H, W) float32 metres, seen (H, W) bool)]."""
+        if not images:
+            return []
+        x = images_to_tensor(images, self.device)
+        p = self.placement_for(x.shape[-1], x.shape[-2], intrinsics)
+        depth, seen = depth_to_input(self._depth(place_images(x, p)), p)
+        return [(d[0].float().cpu().numpy().astype(np.float32), s[0].cpu().numpy()) for d, s in zip(depth, seen)]
+
+    def predict_batch(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None) -> list[np.ndarray]:
+        """Same-size (H, W, 3) uint8 images of one camera -> [(H, W) float32 depth in metres]."""
+        return [d for d, _ in self.predict_batch_seen(images, intrinsics)]
+
+    def predict_seen(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(H, W, 3) uint8 -> ((H, W) float32 depth in metres (the model's scale), (H, W) bool: seen by the model)."""
+        return self.predict_batch_seen([rgb], intrinsics)[0]
+
+    def predict(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> np.ndarray:
+        """(H, W, 3) uint8 -> (H, W) float32 depth in metres; pixels the model did not see hold the depth of the
+        nearest pixel it saw (use predict_seen to know which)."""
+        return self.predict_seen(rgb, intrinsics)[0]
+
+    def canvas(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> torch.Tensor:
+        """(H, W, 3) uint8 -> (1, 3, h, w) float: the image as the model sees it."""
+        x = images_to_tensor([rgb], self.device)
+        return place_images(x, self.placement_for(x.shape[-1], x.shape[-2], intrinsics))
 
 
-class DepthPredictor:
-    """A trained depth network ready for inference. ``resolution`` is the model's (W, H)."""
+class DepthPredictor(CameraAwarePredictor):
+    """A trained depth network ready for inference."""
 
-    def __init__(self, model: torch.nn.Module, resolution: tuple[int, int], device="cpu", metadata: dict | None = None):
+    def __init__(self, model: torch.nn.Module, resolution: tuple[int, int], device="cpu", metadata: dict | None = None,
+                 camera: ModelCamera | None = None):
         self.device = torch.device(device)
         self.net = DepthOnly(model).to(self.device).eval()
         self.encoder = self.net.encoder
         self.resolution = (int(resolution[0]), int(resolution[1]))
         self.metadata = metadata or {}
+        self.camera = camera
+
+    def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
+        return self.net(canvas)
 
     @torch.no_grad()
-    def predict_batch(self, images: list[np.ndarray]) -> list[np.ndarray]:
-        """Same-size (H, W, 3) uint8 images -> list of (H, W) float32 depth in metres, at the input size."""
-        if not images:
-            return []
-        depth = self.net(images_to_tensor(images, self.resolution, self.device))
-        return to_input_size(depth, images[0].shape[:2])
-
-    def predict(self, rgb: np.ndarray) -> np.ndarray:
-        """(H, W, 3) uint8 -> (H, W) float32 depth in metres (the model's scale)."""
-        return self.predict_batch([rgb])[0]
-
-    @torch.no_grad()
-    def pooled_features(self, rgb: np.ndarray) -> np.ndarray:
+    def pooled_features(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> np.ndarray:
         """(H, W, 3) uint8 -> (C,) float32: global-average-pooled deepest encoder features (C = 512)."""
-        feats = self.encoder(images_to_tensor([rgb], self.resolution, self.device))[-1]
+        feats = self.encoder(self.canvas(rgb, intrinsics))[-1]
         return feats.mean(dim=(2, 3))[0].cpu().numpy().astype(np.float32)
+
+
+def checkpoint_camera(record: dict) -> ModelCamera | None:
+    """The camera a checkpoint was trained with, or None for one written before cameras were recorded."""
+    return ModelCamera.from_json(record["camera"]) if record.get("camera") else None
 
 
 def load_predictor(checkpoint_path: str | Path, device: str = "cpu") -> DepthPredictor:
@@ -70,10 +117,10 @@ def load_predictor(checkpoint_path: str | Path, device: str = "cpu") -> DepthPre
     record = load_checkpoint(checkpoint_path)
     model = model_from_checkpoint(record, checkpoint_path)
     meta = {k: v for k, v in record.items() if k not in ("model", "optimizer", "rng")}
-    return DepthPredictor(model, tuple(record["resolution"]), device, meta)
+    return DepthPredictor(model, tuple(record["resolution"]), device, meta, checkpoint_camera(record))
 
 
-class OnnxPredictor:
+class OnnxPredictor(CameraAwarePredictor):
     """An exported model (`scenegen export`, float32 or int8) run by onnxruntime on the CPU; same predict() as
     DepthPredictor."""
 
@@ -96,10 +143,9 @@ class OnnxPredictor:
         if "resolution" not in meta:
             raise UserError(f"{path} was not written by `scenegen export` (no resolution in its metadata)")
         self.resolution = tuple(json.loads(meta["resolution"]))
+        self.camera = ModelCamera.from_json(json.loads(meta["camera"])) if meta.get("camera") else None
         self.metadata = dict(meta)
 
-    def predict(self, rgb: np.ndarray) -> np.ndarray:
-        """(H, W, 3) uint8 -> (H, W) float32 depth in metres (the model's scale)."""
-        x = images_to_tensor([rgb], self.resolution, "cpu").numpy()
-        depth = torch.from_numpy(self.session.run(None, {"image": x})[0])
-        return to_input_size(depth, rgb.shape[:2])[0]
+    def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
+        # The export has a fixed batch of 1.
+        return torch.cat([torch.from_numpy(self.session.run(None, {"image": c[None].numpy()})[0]) for c in canvas])

@@ -17,9 +17,10 @@ from render.images import list_images, read_rgb
 from scenegen.errors import UserError
 
 
-def calibration_batches(folder: str | Path, size_wh: tuple[int, int], max_images: int) -> list[np.ndarray]:
-    """Up to max_images images of a folder, evenly spread, as (1, 3, H, W) float32 in [0, 1] at size_wh."""
-    from train.inference import images_to_tensor
+def calibration_batches(folder: str | Path, predictor, max_images: int) -> list[np.ndarray]:
+    """Up to max_images images of a folder, evenly spread, as (1, 3, H, W) float32 in [0, 1], each as the model
+    sees it (predictor.canvas: at the model's angular resolution, with the camera train/image_cameras.py finds)."""
+    from train.image_cameras import FolderCameras
 
     folder = Path(folder)
     if not folder.is_dir():
@@ -28,7 +29,8 @@ def calibration_batches(folder: str | Path, size_wh: tuple[int, int], max_images
     if not paths:
         raise UserError(f"--calibration {folder} holds no images (.jpg, .png, .tif)")
     chosen = [paths[int(i)] for i in np.unique(np.linspace(0, len(paths) - 1, min(max_images, len(paths))).round())]
-    return [images_to_tensor([read_rgb(p)], size_wh, "cpu").numpy() for p in chosen]
+    cameras = FolderCameras(folder)
+    return [predictor.canvas(read_rgb(p), cameras(p)[0]).numpy() for p in chosen]
 
 
 def quantize_int8(fp32_path: str | Path, int8_path: str | Path, batches: list[np.ndarray]) -> None:

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from render.sequence import Sequence, read_sequence
 from scenegen.atomic import atomic_write_json
@@ -18,10 +18,12 @@ from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 from train.augment import AugmentSettings
 from train.checkpoint import load_checkpoint, load_weights, network_options, save_checkpoint
-from train.config import TrainConfig, depth_output, depth_range, parse_resolution, translation_scale, validate
-from train.datasets import TripletData, open_source
+from train.config import (DATA_RESOLUTION, TrainConfig, depth_output, depth_range, parse_resolution, translation_scale,
+                          validate)
+from train.datasets import TripletData, choose_model_camera, open_source, read_training_sequence
 from train.distributed import Processes, start_processes
-from train.inference import images_to_tensor
+from train.inference import CameraAwarePredictor, checkpoint_camera
+from train.model_camera import ModelCamera
 from train.networks import ARCHITECTURE, DepthPoseModel
 from train.objective import ObjectiveSettings, training_loss
 from train.resnet import load_imagenet_weights
@@ -48,9 +50,9 @@ class Validator:
     is chosen on the mean of the last val_smoothing figures, not on one peak, from the val_smoothing-th
     validation on (a run with fewer validations keeps its final weights)."""
 
-    def __init__(self, data: TripletData, val_sequences: list[Sequence], cfg: TrainConfig, settings: ObjectiveSettings):
-        self.data, self.cfg, self.settings = data, cfg, settings
-        self.width, self.height = parse_resolution(cfg.resolution)
+    def __init__(self, data: TripletData, val_sequences: list[Sequence], cfg: TrainConfig, settings: ObjectiveSettings,
+                 camera: ModelCamera):
+        self.data, self.cfg, self.settings, self.camera = data, cfg, settings, camera
         if val_sequences:
             self.depth_frames = [(seq, pos) for seq in val_sequences
                                  for pos in evenly_spread(len(seq), cfg.val_max_frames)]
@@ -93,27 +95,44 @@ class Validator:
             model.train()
 
     def _depth_scores(self, model: DepthPoseModel, device) -> dict[str, float]:
+        """Each validation frame as inference shows it: at the model's camera, scored on the pixels the model saw."""
         scaled, metric = [], []
+        predictor = LiveModel(model, self.camera, device)
         for start in range(0, len(self.depth_frames), VAL_BATCH):
             chunk = self.depth_frames[start:start + VAL_BATCH]
-            images = images_to_tensor([seq.rgb(pos) for seq, pos in chunk], (self.width, self.height), device)
-            preds = model.depth(images)
-            for (seq, pos), pred in zip(chunk, preds):
-                gt, mask = seq.depth(pos), seq.mask(pos)
-                pred = F.interpolate(pred[None], size=gt.shape, mode="bilinear", align_corners=False)[0, 0].cpu().numpy()
-                max_depth = float(seq.max_depth or DEFAULT_MAX_DEPTH)
-                m = image_metrics(pred, gt, mask, max_depth=max_depth)
-                if m is not None:
-                    scaled.append(m["delta_1.25"])
-                    if self.cfg.supervision == "depth+pose":   # other models' scale is arbitrary
-                        unscaled = image_metrics(pred, gt, mask, max_depth=max_depth, median_scaling=False)
-                        metric.append(unscaled["delta_1.25"])
+            by_sequence: dict[int, list] = {}
+            for seq, pos in chunk:
+                by_sequence.setdefault(id(seq), []).append((seq, pos))
+            for group in by_sequence.values():
+                seq = group[0][0]
+                preds = predictor.predict_batch_seen([seq.rgb(pos) for _, pos in group], seq.intrinsics)
+                for (_, pos), (pred, seen) in zip(group, preds):
+                    gt, mask = seq.depth(pos), seq.mask(pos)
+                    max_depth = float(seq.max_depth or DEFAULT_MAX_DEPTH)
+                    m = image_metrics(pred, gt, mask, max_depth=max_depth, pred_valid=seen)
+                    if m is not None:
+                        scaled.append(m["delta_1.25"])
+                        if self.cfg.supervision == "depth+pose":   # other models' scale is arbitrary
+                            unscaled = image_metrics(pred, gt, mask, max_depth=max_depth, median_scaling=False,
+                                                     pred_valid=seen)
+                            metric.append(unscaled["delta_1.25"])
         if not scaled:
             return {"value": float("nan")}
         return {"value": float(np.mean(scaled)), **({"metric_delta_1.25": float(np.mean(metric))} if metric else {})}
 
 
 VAL_BATCH = 16
+
+
+class LiveModel(CameraAwarePredictor):
+    """The network being trained, shown images as inference shows them (train/inference.py)."""
+
+    def __init__(self, model: DepthPoseModel, camera: ModelCamera, device):
+        self.model, self.camera, self.device = model, camera, device
+        self.resolution = (camera.width, camera.height)
+
+    def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
+        return self.model.depth(canvas)
 
 
 def data_folders(cfg: TrainConfig) -> tuple[list[str], list[str]]:
@@ -142,8 +161,14 @@ def optional_split(dataset: str, split: str) -> list:
     return sequence_folders(dataset, split) if has else []
 
 
-def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence]]:
-    """The training triplets and the validation worlds (empty: validate on held-out runs of the training data)."""
+def init_camera(cfg: TrainConfig) -> ModelCamera | None:
+    """The camera of the --init checkpoint (None without --init, or for a checkpoint that records none)."""
+    return checkpoint_camera(load_checkpoint(cfg.init)) if cfg.init else None
+
+
+def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCamera]:
+    """The training triplets, the validation worlds (empty: validate on held-out runs of the training data) and
+    the camera the model is trained for (every frame is brought to it, never squashed)."""
     width, height = parse_resolution(cfg.resolution)
     train_folders, val_folders = data_folders(cfg)
     val_sequences = [read_sequence(f) for f in val_folders]
@@ -151,12 +176,15 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence]]:
         if not seq.has_depth():
             raise UserError(f"--val-data {seq.folder} has no depth; validation worlds must be synthetic sequences")
     val_fraction = 0.0 if val_sequences else cfg.val_fraction
-    open_ = lambda folder, real: open_source(folder, width, height, cfg.frame_offset, cfg.target_flow,
-                                             val_fraction, real)
-    synthetic = [open_(f, False) for f in train_folders]
-    real = [open_(f, True) for f in cfg.real]
+    synthetic_seqs = [read_training_sequence(f) for f in train_folders]
+    real_seqs = [read_training_sequence(f) for f in cfg.real]
+    camera = choose_model_camera(synthetic_seqs or real_seqs, width, height, cfg.hfov_deg, init_camera(cfg))
+    open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real)  # noqa: E731
+    synthetic = [open_(q, False) for q in synthetic_seqs]
+    real = [open_(q, True) for q in real_seqs]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
-    return TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none"), val_sequences
+    data = TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none")
+    return data, val_sequences, camera
 
 
 def build_model(cfg: TrainConfig) -> DepthPoseModel:
@@ -197,9 +225,26 @@ def _check_resume_config(saved: dict, cfg: TrainConfig, path: Path) -> None:
                         f"give the same settings or a new --out")
 
 
+def resolve_resolution(cfg: TrainConfig) -> TrainConfig:
+    """cfg with --resolution data replaced by the size of the first training sequence's frames."""
+    if cfg.resolution != DATA_RESOLUTION:
+        return cfg
+    train_folders, _ = data_folders(cfg)
+    first = (train_folders or cfg.real)[0]
+    intr = read_sequence(first).intrinsics
+    size = f"{intr.width}x{intr.height}"
+    try:
+        parse_resolution(size)
+    except UserError:
+        raise UserError(f"--resolution data: the frames of {first} are {size}, which the network cannot take (both "
+                        f"sides multiples of 32, at least 64); give --resolution WxH") from None
+    return dataclasses.replace(cfg, resolution=size)
+
+
 def train(cfg: TrainConfig, log=print) -> Path:
     """Run (or resume) training as cfg says; returns the run folder. Under torchrun, one of several processes."""
     validate(cfg)
+    cfg = resolve_resolution(cfg)
     procs, device_name = start_processes(cfg.device)
     try:
         return _train(cfg, procs, pick_device(device_name), log if procs.is_main else (lambda *_: None))
@@ -225,10 +270,10 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
         raise UserError(f"{out} already holds a run (last.pt); add --resume to continue it or choose another --out")
     procs.barrier()  # every process has checked the folder before rank 0 writes into it
 
-    data, val_sequences = build_data(cfg)
+    data, val_sequences, camera = build_data(cfg)
     settings = ObjectiveSettings(cfg.ssim_alpha, cfg.smoothness, bf16=cfg.precision == "bf16",
                                  supervision=cfg.supervision, depth_weight=cfg.depth_weight, pose_weight=cfg.pose_weight)
-    validator = Validator(data, val_sequences, cfg, settings)
+    validator = Validator(data, val_sequences, cfg, settings, camera)
 
     model = initial_model(cfg, resume_record)
     model.to(device).train()
@@ -265,14 +310,16 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
                         "depth_range": [model.min_depth, model.max_depth],
                         "validation_worlds": [str(q.folder) for q in val_sequences],
                         "frame_offsets": {str(s.sequence.folder): s.offset for s in data.sources},
+                        "camera": camera.to_json(),
                         "train_triplets": items_per_epoch, "steps_per_epoch": steps_per_epoch,
                         "device": str(device), "processes": procs.world_size})
     log(f"training on {items_per_epoch} triplets per epoch ({steps_per_epoch} steps of {cfg.batch_size}), "
-        f"{width}x{height}, {device}" + (f" x {procs.world_size} processes" if procs.active else "") +
+        f"{width}x{height} ({camera.hfov_deg:.1f} x {camera.vfov_deg:.1f} deg), {device}" + (f" x {procs.world_size} processes" if procs.active else "") +
         f"; validation figure: {validator.metric}")
 
     def save_last():
-        save_checkpoint(last_path, model, (width, height), config_json, optimizer=optimizer.state_dict(),
+        save_checkpoint(last_path, model, (width, height), config_json, camera=camera.to_json(),
+                        optimizer=optimizer.state_dict(),
                         step=step, epoch=epoch, position=position, best=best, best_step=best_step,
                         val_history=validator.history, rng_torch=torch.get_rng_state())
 
@@ -293,7 +340,7 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
         improved = counts and math.isfinite(smoothed) and validator.better(smoothed, best)
         if improved:
             best, best_step = smoothed, step
-            save_checkpoint(best_path, model, (width, height), config_json, step=step,
+            save_checkpoint(best_path, model, (width, height), config_json, camera=camera.to_json(), step=step,
                             validation={"metric": validator.metric, "value": value, "smoothed": smoothed})
         metrics.append({"kind": "val", "step": step, "epoch": epoch, "metric": validator.metric, "value": value,
                         "smoothed": smoothed, "best": best, **{k: v for k, v in scores.items() if k != "value"}})

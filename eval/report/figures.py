@@ -129,7 +129,7 @@ def qualitative_figure(items: list[dict], name: str, path: Path) -> Path:
             from scipy.ndimage import maximum_filter
 
             err = np.where(show_valid, maximum_filter(np.nan_to_num(err, nan=0.0), size=3), np.nan)
-        panels = [(it["rgb"], "input"), (depth_colours(pred, np.ones_like(valid), lo, hi), "prediction (median-scaled)"),
+        panels = [(it["rgb"], "input"), (depth_colours(pred, it.get("seen", np.ones_like(valid)), lo, hi), "prediction (median-scaled)"),
                   (depth_colours(gt, show_valid, lo, hi), "ground truth" + (" (sparse SfM)" if sparse else "")),
                   (None, "abs. relative error")]
         for c, (img, title) in enumerate(panels):
