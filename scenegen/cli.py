@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export": ("train.cli_export", "export a checkpoint to ONNX"),
     "eval": ("eval.cli_eval", "evaluate a checkpoint against ground-truth depth"),
     "gt-real": ("eval.cli_gt_real", "structure from motion -> sparse depth ground truth for a real sequence"),
+    "match-real": ("eval.cli_match", "measure real photos and write a dataset plan that matches their camera and flights"),
     "baseline-sgbm": ("eval.cli_sgbm", "classical stereo (OpenCV SGBM) baseline on consecutive frames"),
     "report": ("eval.cli_report", "run a domain-gap plan and write the report"),
     "realism": ("eval.realism.cli", "measure synthetic frames against real photos: FWD, classifier test, statistics"),

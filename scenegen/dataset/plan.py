@@ -24,6 +24,9 @@ from scenegen.worlds.config import WorldConfig
 
 # RenderConfig keys a plan may not set in [render]: each sequence's own, or the dataset's.
 PER_SEQUENCE_KEYS = ("scene", "trajectory", "frames", "seed", "out", "world", "flight", "overwrite")
+# [render] keys a plan may give as a range [low, high]: each world draws its own value from its seed (a camera
+# randomised over the range; scenegen/dataset/tasks.py draws it).
+RANGE_RENDER_KEYS = {"hfov_deg": (1.0, 170.0)}
 _NAME = re.compile(r"[a-z0-9][a-z0-9_-]*")
 
 _TOP_KEYS = ("name", "seeds", "frames", "render", "world", "flight", "groups", "split", "variants", "resources")
@@ -269,6 +272,14 @@ def parse_plan(raw: dict, where: str, default_name: str = "plan") -> Plan:
     for key in PER_SEQUENCE_KEYS:
         if key.replace("_", "-") in render or key in render:
             raise UserError(f"[render] of {where} may not set {key!r}: the plan sets it for each sequence")
+    for key, (low, high) in RANGE_RENDER_KEYS.items():
+        value = render.get(key)
+        if isinstance(value, list):
+            if len(value) != 2:
+                raise UserError(f"{key} in [render] of {where} must be a number or a range [low, high], got {value}")
+            a, b = (_number(v, key, f"[render] of {where}", low, high) for v in value)
+            if a > b:
+                raise UserError(f"{key} in [render] of {where} must be a range [low, high] with low <= high, got {value}")
     world = dict(_table(raw.get("world", {}), f"[world] of {where}"))
     flight = dict(_table(raw.get("flight", {}), f"[flight] of {where}"))
     groups = _groups(raw.get("groups"), frames, world, flight, where)

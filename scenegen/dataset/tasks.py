@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-from scenegen.dataset.plan import Plan
+import numpy as np
+
+from scenegen.dataset.plan import RANGE_RENDER_KEYS, Plan
 from scenegen.dataset.splits import assign_splits
 from scenegen.dataset.variants import BuildingRemoval, removal_seed, world_overrides
 from scenegen.errors import UserError
@@ -56,6 +58,20 @@ class Task:
         return cls(**d)
 
 
+RENDER_DRAW_SALT = 4111
+
+
+def drawn_render(render: dict, seed: int) -> dict:
+    """The plan's [render] settings for the world of this seed: every range of RANGE_RENDER_KEYS becomes the value
+    the world draws from it (the same seed always draws the same value)."""
+    out = dict(render)
+    rng = np.random.default_rng([int(seed), RENDER_DRAW_SALT])
+    for key in RANGE_RENDER_KEYS:
+        if isinstance(out.get(key), list):
+            out[key] = round(float(rng.uniform(*out[key])), 3)
+    return out
+
+
 def plan_tasks(plan: Plan) -> list[Task]:
     """Every sequence of the plan, base worlds first, then the variants."""
     splits = assign_splits([g.count for g in plan.groups], plan.split, plan.split_seed)
@@ -66,7 +82,7 @@ def plan_tasks(plan: Plan) -> list[Task]:
         for _ in range(g.count):
             seed = plan.seeds[0] + k
             bases[g.name].append(Task(f"{g.name}-{seed:06d}", g.name, g.scene, g.trajectory, seed, g.frames,
-                                      splits[k], plan.render, g.world, g.flight))
+                                      splits[k], drawn_render(plan.render, seed), g.world, g.flight))
             k += 1
     tasks = [t for g in plan.groups for t in bases[g.name]]
     for v in plan.variants:

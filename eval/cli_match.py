@@ -1,0 +1,112 @@
+"""`scenegen match-real REAL... --out PLAN.toml [--base PLAN]`: measure real photos and write a dataset plan whose
+camera and flights reproduce them, with match.json (blocks "target" and "synthetic") and a figure beside it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from eval.match.target import measure_target, open_target
+from scenegen.atomic import atomic_write_json
+from scenegen.errors import UserError
+
+HELP = "measure real photos and write a dataset plan that matches their camera and flights"
+KEYS = (("depth_m", "depth (m)"), ("height_m", "height above ground (m)"), ("pitch_deg", "pitch below horizon (deg)"),
+        ("roll_deg", "roll (deg)"), ("speed_mps", "speed (m/s)"))
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("real", nargs="+", metavar="REAL",
+                        help="sequence folders from `scenegen import-real` (with `scenegen gt-real`'s poses and depth "
+                             "where it ran), or rendered sequences")
+    parser.add_argument("--out", required=True, metavar="PLAN.toml", help="the dataset plan to write")
+    parser.add_argument("--base", default="", metavar="PLAN", help="keep this plan's groups, seeds, frames, split "
+                                                                  "and render settings (default: every scene with every "
+                                                                  "trajectory, 160 worlds of 12 frames)")
+    parser.add_argument("--sfm", action="store_true", help="run `scenegen gt-real` on real folders that have no "
+                                                           "structure-from-motion poses yet")
+    parser.add_argument("--resolution", default="", metavar="WxH", help="render and training size (default: the "
+                                                                         "target's aspect within the base's pixels)")
+    parser.add_argument("--name", default="", help="the plan's name (default: the file name)")
+    parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
+                                                               "envelope (ray cast; 0: skip)")
+
+
+def run_sfm_where_missing(folders: list[str], log=print) -> None:
+    from eval.gt_real import STATS_FILE, GtRealOptions, compute_real_ground_truth
+
+    for folder in folders:
+        seq = open_target(folder)
+        meta = json.loads((seq.folder / "meta.json").read_text()) if (seq.folder / "meta.json").is_file() else {}
+        if meta.get("kind") == "real" and not (seq.folder / STATS_FILE).is_file():
+            matching = "exhaustive" if len(seq) <= 60 else "sequential"
+            log(f"match-real: structure from motion on {folder} ({matching} matching)")
+            compute_real_ground_truth(folder, GtRealOptions(matching=matching), log=log)
+
+
+def table(doc: dict) -> str:
+    def cell(side, key):
+        p = doc.get(side, {}).get(key)
+        return " / ".join(f"{v:.1f}" for v in p) if p else "not measured"
+
+    lines = [f"{'':28s} {'target (5 / 50 / 95 %)':>26s} {'plan (ray cast)':>26s}"]
+    for key, label in KEYS:
+        lines.append(f"{label:28s} {cell('target', key):>26s} {cell('synthetic', key):>26s}")
+    for key, label, fmt in (("hfov_deg", "horizontal field of view", "{:.1f} deg"), ("aspect", "aspect", "{:.3f}")):
+        t, s = doc["target"].get(key), doc.get("synthetic", {}).get(key)
+        lines.append(f"{label:28s} {fmt.format(t) if t else '-':>26s} {fmt.format(s) if s else '-':>26s}")
+    return "\n".join(lines)
+
+
+def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
+               worlds: int = 12, log=print) -> dict:
+    from eval.match.figure import match_figure
+    from eval.match.synthetic import measure_plan
+    from eval.match.write_plan import matched_plan, write_plan
+    from scenegen.config import load_toml
+    from scenegen.dataset.plan import parse_plan
+
+    out_path = Path(out)
+    if out_path.suffix != ".toml":
+        raise UserError(f"--out {out} must name a .toml file (the dataset plan to write)")
+    base_raw = load_toml(base) if base else None
+    if base_raw is not None:
+        parse_plan(base_raw, f"plan {base}")            # a broken base is refused before any work
+    for folder in real:
+        open_target(folder)
+    if sfm:
+        run_sfm_where_missing(real, log)
+    target = measure_target(real, log)
+    stem = out_path.stem.lower().replace("_", "-")
+    plan = matched_plan(target, base_raw, resolution, name or stem)
+    parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
+    header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
+              "  scenegen match-real " + " ".join(real) + f" --out {out}" + (f" --base {base}" if base else "")
+              + (f" --resolution {resolution}" if resolution else ""),
+              f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
+              f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
+    for key, label in KEYS:
+        if target.get(key):
+            header.append(f"  {label}: " + " / ".join(f"{v:.1f}" for v in target[key]))
+    header += [f"  not measured: {line}" for line in target["not_measured"]]
+    header += [f"Its own envelope beside the target's: {out_path.stem}.match.json (and match.json, the latest match "
+               f"in this folder), {out_path.stem}.match.png."]
+    write_plan(out_path, plan, header)
+    doc = {"target": target, "plan": str(out_path), "base": base or None}
+    if worlds > 0:
+        doc["synthetic"] = measure_plan(out_path, worlds, log=log)
+    for path in (out_path.with_name(f"{out_path.stem}.match.json"), out_path.with_name("match.json")):
+        atomic_write_json(path, doc)
+    match_figure(doc, out_path.with_name(f"{out_path.stem}.match.png"))
+    return doc
+
+
+def run(args) -> int:
+    if args.worlds < 0:
+        raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
+    doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds)
+    print(table(doc))
+    if doc.get("synthetic", {}).get("failed"):
+        print(f"{len(doc['synthetic']['failed'])} sampled worlds could not be flown: {doc['synthetic']['failed'][0]}")
+    print(f"wrote {args.out}, {Path(args.out).stem}.match.json and .match.png beside it")
+    return 0

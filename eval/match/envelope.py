@@ -1,0 +1,83 @@
+"""The flight envelope as numbers, from poses and depth: pitch and roll of each camera, its height above the ground
+beneath it, speed and frame spacing, depth percentiles. Plain numpy on arrays, shared by the measurement of a real
+set (eval/match/target.py) and of a plan's own flights (eval/match/synthetic.py).
+
+Conventions: poses camera-to-world with OpenCV camera axes in a Z-up metric world; pitch is the angle of the
+optical axis below the horizon (90 = straight down), roll the angle of the image's x axis above the horizon.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+PERCENTILES = (5, 50, 95)
+
+
+def percentiles(values) -> list[float] | None:
+    """[5th, 50th, 95th] percentile of the finite values, or None when there are none."""
+    v = np.asarray(values, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    return [float(x) for x in np.percentile(v, PERCENTILES)] if v.size else None
+
+
+def pitch_deg(poses: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) camera-to-world -> (N,) degrees of the optical axis below the horizon."""
+    forward = np.asarray(poses)[:, :3, 2]
+    return np.degrees(np.arcsin(np.clip(-forward[:, 2], -1.0, 1.0)))
+
+
+def roll_deg(poses: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) camera-to-world -> (N,) degrees by which the image's x axis (right) rises above the horizon."""
+    right = np.asarray(poses)[:, :3, 0]
+    return np.degrees(np.arcsin(np.clip(right[:, 2], -1.0, 1.0)))
+
+
+def ground_below(centres: np.ndarray, points: np.ndarray, radii=(20.0, 40.0, 80.0, 160.0, 320.0),
+                 min_points: int = 20, quantile: float = 0.1) -> np.ndarray:
+    """(N, 3) camera centres, (M, 3) surface points -> (N,) height of the ground beneath each camera: a low
+    quantile (trees and roofs stand above the ground) of the points within the smallest horizontal radius that
+    holds min_points of them; NaN where even the largest holds too few."""
+    from scipy.spatial import cKDTree
+
+    out = np.full(len(centres), np.nan)
+    if len(points) < min_points:
+        return out
+    tree = cKDTree(points[:, :2])
+    for i, c in enumerate(centres):
+        for r in radii:
+            near = tree.query_ball_point(c[:2], r)
+            if len(near) >= min_points:
+                out[i] = float(np.quantile(points[near, 2], quantile))
+                break
+    return out
+
+
+def motion(centres: np.ndarray, times: np.ndarray | None, segments: np.ndarray) -> dict[str, np.ndarray]:
+    """Frame spacing (m), interval (s) and speed (m/s) of every pair of consecutive frames of one segment (no cut
+    between them), as arrays."""
+    same = segments[1:] == segments[:-1]
+    step = np.linalg.norm(np.diff(centres, axis=0), axis=1)[same]
+    out = {"frame_spacing_m": step}
+    if times is not None:
+        dt = np.diff(times)[same]
+        ok = dt > 0
+        out["frame_interval_s"], out["speed_mps"] = dt[ok], step[ok] / dt[ok]
+    return out
+
+
+def pooled_percentiles(blocks: list[dict[str, np.ndarray]]) -> dict[str, list[float] | None]:
+    """{key: [5, 50, 95] percentiles} over the arrays of every block that has the key."""
+    keys = sorted({k for b in blocks for k in b})
+    return {k: percentiles(np.concatenate([b[k] for b in blocks if k in b])) for k in keys}
+
+
+def back_project(depth: np.ndarray, valid: np.ndarray, K: np.ndarray, pose: np.ndarray,
+                 max_points: int = 4000, rng: np.random.Generator | None = None) -> np.ndarray:
+    """World points (M, 3) of up to max_points valid pixels of a planar-depth image (pixel-centre origin)."""
+    v, u = np.nonzero(valid)
+    if u.size > max_points:
+        keep = (rng or np.random.default_rng(0)).choice(u.size, max_points, replace=False)
+        u, v = u[keep], v[keep]
+    z = depth[v, u].astype(np.float64)
+    cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
+    return cam @ pose[:3, :3].T + pose[:3, 3]

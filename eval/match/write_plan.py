@@ -1,0 +1,120 @@
+"""A dataset plan (scenegen/dataset/plan.py) for a measured target: its [render] camera (aspect, field of view,
+maximum depth) and [flight] envelopes (height above ground, pitch, speed) follow the target block; the groups,
+seeds and split come from a base plan (--base) or from the defaults below (every scene kind with every
+trajectory kind, as plans/domain_gap.toml).
+
+How envelopes become flight settings (scenegen/trajectories/config.py): forward flights and flyovers fly a fixed
+pitch drawn from the target's 5th-95th percentile range at an altitude drawn from its height range; an orbit looks
+at a point near the point of interest, so its pitch is atan(altitude / distance): the radius and the aim offset
+are chosen so that the distances span what the pitch range needs at the median height.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from scenegen.atomic import atomic_write_text
+from scenegen.errors import UserError
+
+DEFAULT_GROUPS = [{"scene": s, "trajectory": t, "count": c} for s in ("rural", "urban")
+                  for t, c in (("orbit", 30), ("forward", 30), ("flyover", 20))]
+DEFAULT_PLAN = {"seeds": [1000, 1200], "frames": 12, "render": {"resolution": "192x96", "samples": 8},
+                "split": {"train": 0.9, "val": 0.1}, "groups": DEFAULT_GROUPS}
+MULTIPLE = 32                       # the network's input sides are multiples of 32
+MAX_ORBIT_RADIUS_M = 140.0          # worlds are 600 m across and orbits keep 40 m from the edge
+MAX_LOOK_OFFSET_M = 120.0
+SPEED_RANGE_MPS = (2.0, 20.0)
+
+
+def training_size(aspect: float, max_pixels: int) -> str:
+    """The largest WxH with both sides multiples of 32 (at least 64), at most max_pixels, within 2 % of aspect."""
+    best = None
+    for h in range(2 * MULTIPLE, 4096 + 1, MULTIPLE):
+        w = round(aspect * h / MULTIPLE) * MULTIPLE
+        if w < 2 * MULTIPLE or abs(w / h - aspect) > 0.02 * aspect or w * h > max_pixels:
+            continue
+        if best is None or w * h > best[0] * best[1]:
+            best = (w, h)
+    if best is None:
+        raise UserError(f"no training size of aspect {aspect:.3f} with sides that are multiples of {MULTIPLE} fits "
+                        f"{max_pixels} pixels; give --resolution WxH")
+    return f"{best[0]}x{best[1]}"
+
+
+def _pixels(resolution: str) -> int:
+    w, h = (int(v) for v in resolution.lower().split("x"))
+    return w * h
+
+
+def _rounded(pair) -> list[float]:
+    return [round(float(pair[0]), 1), round(float(pair[1]), 1)]
+
+
+def nice_max_depth(target: dict) -> float:
+    """The maximum depth to render: the target ground truth's own maximum (SfM: 1 km), else its 99th percentile
+    rounded up to 100 m."""
+    if target.get("depth_max_m"):
+        return float(target["depth_max_m"])
+    if target.get("depth_p99_m"):
+        return float(max(100.0, math.ceil(target["depth_p99_m"] / 100.0) * 100.0))
+    return 100.0
+
+
+def flight_envelope(target: dict) -> dict:
+    """[flight] settings for the target's height, pitch and speed ranges (only what was measured)."""
+    flight = {}
+    if target.get("height_m") and target.get("pitch_deg"):
+        h5, h50, h95 = target["height_m"]
+        p5, _, p95 = (min(max(p, 1.0), 90.0) for p in target["pitch_deg"])
+        heights = _rounded([max(h5, 5.0), max(h95, h5 + 1.0)])
+        pitches = _rounded([p5, max(p95, p5)])
+        flight.update(forward_altitude_m=heights, forward_pitch_deg=pitches, flyover_altitude_m=heights,
+                      flyover_pitch_deg=pitches, orbit_altitude_m=heights,
+                      flyover_altitude_variation_m=[0.0, round(min(8.0, (h95 - h5) / 4.0), 1)])
+        near = h50 / math.tan(math.radians(max(p95, 1.0)))          # the steepest views
+        far = h50 / math.tan(math.radians(max(p5, 1.0)))            # the shallowest
+        radius = _rounded([min(max(near, 10.0), MAX_ORBIT_RADIUS_M),
+                           min(max((near + far) / 2.0, near, 10.0), MAX_ORBIT_RADIUS_M)])
+        radius[1] = max(radius[1], radius[0])
+        flight.update(orbit_radius_m=radius,
+                      orbit_look_offset_m=[0.0, round(min(max(far - radius[1], 0.0), MAX_LOOK_OFFSET_M), 1)])
+    if target.get("speed_mps"):
+        s5, _, s95 = (min(max(s, SPEED_RANGE_MPS[0]), SPEED_RANGE_MPS[1]) for s in target["speed_mps"])
+        speeds = _rounded([s5, max(s95, s5)])
+        flight.update(forward_speed_mps=speeds, flyover_speed_mps=speeds, orbit_speed_mps=speeds)
+    return flight
+
+
+def matched_plan(target: dict, base: dict | None = None, resolution: str = "", name: str = "") -> dict:
+    """The plan document (a TOML-ready dict) for the target, keeping base's groups, seeds, frames and split."""
+    base = dict(base or DEFAULT_PLAN)
+    render = dict(base.get("render", {}))
+    size = resolution or training_size(target["aspect"], _pixels(render.get("resolution", "192x96")))
+    hfov = target.get("hfov_range_deg") or target["hfov_deg"]      # a range: each world draws its own camera
+    render.update(resolution=size, hfov_deg=[round(float(v), 2) for v in hfov] if isinstance(hfov, list)
+                  else round(float(hfov), 2), max_depth=nice_max_depth(target))
+    for key in ("focal_mm", "sensor_mm", "camera", "flight_preset"):   # the measured camera and envelope decide
+        render.pop(key, None)
+    if target.get("distortion"):
+        d = target["distortion"]
+        render["distortion"] = [float(d[k]) for k in ("k1", "k2", "p1", "p2")] if isinstance(d, dict) else list(d)
+    plan = {k: v for k, v in base.items() if k not in ("render", "flight", "name")}
+    plan = {"name": name or base.get("name", "matched"), **plan, "render": render}
+    flight = dict(base.get("flight", {}))
+    flight.update(flight_envelope(target))
+    if flight:
+        plan["flight"] = flight
+    for group in plan.get("groups", []):    # a group's own envelope would undo the match
+        group.pop("flight", None)
+    return plan
+
+
+def write_plan(path: str | Path, plan: dict, header: list[str]) -> Path:
+    """The plan as TOML (tomli-w) under a header of comment lines, written atomically."""
+    import tomli_w
+
+    text = "".join(f"# {line}\n" if line else "#\n" for line in header) + "\n" + tomli_w.dumps(plan)
+    path = Path(path)
+    atomic_write_text(path, text)
+    return path

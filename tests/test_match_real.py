@@ -1,0 +1,123 @@
+"""`scenegen match-real`: a rendered sequence's camera and flight are recovered in the plan it writes, the plan's own
+flights are measured beside the target, and bad input is one sentence."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from eval.cli_match import match_real
+from eval.match.envelope import ground_below, percentiles, pitch_deg, roll_deg
+from eval.match.write_plan import matched_plan, training_size
+from scenegen.camera import look_at
+from scenegen.config import load_toml
+from scenegen.dataset.plan import parse_plan
+from scenegen.dataset.tasks import plan_tasks
+from scenegen.errors import UserError
+
+PITCH, ALTITUDE, HFOV = 35.0, 60.0, 60.0
+
+
+def test_pitch_and_roll_of_known_poses():
+    eye = np.array([0.0, 0.0, 50.0])
+    down30 = look_at(eye, eye + [np.cos(np.radians(30)), 0.0, -np.sin(np.radians(30))])
+    nadir = look_at(eye, eye + [0.0, 0.0, -1.0])
+    assert pitch_deg(np.stack([down30, nadir])) == pytest.approx([30.0, 90.0], abs=1e-6)
+    assert roll_deg(down30[None]) == pytest.approx([0.0], abs=1e-6)
+    assert percentiles([np.nan, 1.0, 2.0, 3.0])[1] == 2.0 and percentiles([]) is None
+
+
+def test_ground_below_takes_the_ground_not_the_tree_tops():
+    rng = np.random.default_rng(0)
+    ground = np.column_stack([rng.uniform(-100, 100, (2000, 2)), np.full(2000, 5.0)])
+    trees = np.column_stack([rng.uniform(-100, 100, (300, 2)), np.full(300, 25.0)])
+    z = ground_below(np.array([[0.0, 0.0, 80.0], [5000.0, 0.0, 80.0]]), np.concatenate([ground, trees]))
+    assert z[0] == pytest.approx(5.0) and np.isnan(z[1])
+
+
+def test_training_size_keeps_the_aspect_in_multiples_of_32():
+    assert training_size(4 / 3, 192 * 96) == "128x96"
+    assert training_size(2.0, 192 * 96) == "192x96"
+    assert training_size(4 / 3, 384 * 288) == "384x288"
+    with pytest.raises(UserError):
+        training_size(4 / 3, 1000)
+
+
+def test_a_range_of_cameras_is_drawn_per_world():
+    target = {"aspect": 4 / 3, "hfov_deg": 70.0, "hfov_range_deg": [66.0, 74.0], "depth_max_m": 1000.0,
+              "height_m": [50.0, 80.0, 100.0], "pitch_deg": [17.0, 30.0, 41.0]}
+    plan = parse_plan(matched_plan(target), "test plan")
+    hfovs = [t.render["hfov_deg"] for t in plan_tasks(plan)]
+    assert min(hfovs) >= 66.0 and max(hfovs) <= 74.0 and len(set(hfovs)) > 100
+    assert hfovs == [t.render["hfov_deg"] for t in plan_tasks(plan)]          # the seed decides
+    assert plan.render["max_depth"] == 1000.0 and plan.render["resolution"] == "128x96"
+    with pytest.raises(UserError, match="range"):
+        parse_plan({**matched_plan(target), "render": {"hfov_deg": [80.0, 60.0]}}, "bad plan")
+
+
+def test_bad_inputs_are_one_sentence(tmp_path):
+    with pytest.raises(UserError, match="does not exist"):
+        match_real([str(tmp_path / "nothing")], str(tmp_path / "p.toml"), log=lambda m: None)
+    (tmp_path / "photos").mkdir()
+    with pytest.raises(UserError, match="import-real"):
+        match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), log=lambda m: None)
+    with pytest.raises(UserError, match=".toml"):
+        match_real([str(tmp_path / "photos")], str(tmp_path / "p.txt"), log=lambda m: None)
+    assert not (tmp_path / "p.toml").exists()
+
+
+@pytest.mark.blender
+@pytest.mark.slow
+def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_path):
+    pytest.importorskip("bpy")
+    from render.config import RenderConfig
+    from render.pipeline import render_sequence
+    from scenegen.trajectories.config import FlightConfig
+
+    flight = FlightConfig(forward_altitude_m=[ALTITUDE, ALTITUDE], forward_pitch_deg=[PITCH, PITCH])
+    seq = render_sequence(RenderConfig(scene="rural", trajectory="forward", frames=8, resolution="96x72", samples=1,
+                                       seed=4, hfov_deg=HFOV, max_depth=1000.0, out=str(tmp_path / "seq"),
+                                       flight=flight), quiet=True)
+    out = tmp_path / "plans" / "matched.toml"
+    out.parent.mkdir()
+    doc = match_real([str(seq)], str(out), worlds=2, log=lambda m: None)
+    target = doc["target"]
+    assert target["kind"] == "synthetic" and target["not_measured"] == []
+    assert target["hfov_deg"] == pytest.approx(HFOV, abs=0.01) and target["aspect"] == pytest.approx(4 / 3)
+    assert target["pitch_deg"][0] > PITCH - 2 and target["pitch_deg"][2] < PITCH + 2
+    assert target["height_m"][1] == pytest.approx(ALTITUDE, rel=0.25)
+    plan = load_toml(out)
+    assert plan["render"]["hfov_deg"] == pytest.approx(HFOV, abs=0.01)
+    assert plan["render"]["resolution"] == "128x96"          # 4:3 within the default plan's 192x96 pixels
+    assert plan["render"]["max_depth"] == 1000.0
+    low, high = plan["flight"]["forward_pitch_deg"]
+    assert PITCH - 2 < low <= high < PITCH + 2
+    low, high = plan["flight"]["forward_altitude_m"]
+    assert low < ALTITUDE * 1.25 and high > ALTITUDE * 0.75
+    parse_plan(plan, "the written plan")
+    synthetic = doc["synthetic"]
+    assert synthetic["worlds_flown"] == 2 and synthetic["hfov_deg"] == pytest.approx(HFOV, abs=0.01)
+    assert set(synthetic) >= {"depth_m", "height_m", "pitch_deg", "hfov_deg", "aspect"}
+    saved = json.loads((out.parent / "matched.match.json").read_text())
+    assert saved["target"]["pitch_deg"] == target["pitch_deg"] and (out.parent / "match.json").is_file()
+    assert (out.parent / "matched.match.png").stat().st_size > 1000
+
+
+def test_without_poses_it_says_what_it_could_not_measure(tmp_path):
+    from PIL import Image
+
+    from eval.real_fixture import make_real_sequence
+
+    photos = []
+    for i in range(3):
+        p = tmp_path / f"img_{i:04d}.jpg"
+        Image.fromarray((np.random.default_rng(i).random((48, 64, 3)) * 255).astype(np.uint8)).save(p)
+        photos.append(p)
+    seq = make_real_sequence(photos, tmp_path / "real", 64, 50.0)
+    lines = []
+    doc = match_real([str(seq)], str(tmp_path / "plan.toml"), worlds=0, log=lines.append)
+    assert doc["target"]["pitch_deg"] is None and any("height above ground" in m for m in lines)
+    plan = load_toml(tmp_path / "plan.toml")
+    assert "flight" not in plan and plan["render"]["hfov_deg"] == pytest.approx(65.24, abs=0.1)
