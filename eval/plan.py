@@ -17,6 +17,8 @@ Layout (see experiments/domain_gap.toml for a complete example)::
     [features]             synthetic, real (sequences), models = [...]
     [sgbm]                 test = [...], compare = "<experiment>"
     [qualitative]          model = "<experiment>"
+    [camera]               models = [...] (synthetic-only experiments), tests = [...]: the camera study, every model
+                           on every test, side by side (a folded real sequence as "<name>:all": all of its frames)
 
 A test (in [matrix] test, [sgbm] test, synthetic_test, real_test) is a sequence name or "<dataset>:<split>",
 which stands for every world of that split, each scored on its own and then averaged. Every experiment is
@@ -114,6 +116,7 @@ class Plan:
     raw: dict
     seeds: list[int] = field(default_factory=lambda: [0])
     datasets: dict[str, DatasetEntry] = field(default_factory=dict)
+    camera: dict = field(default_factory=dict)      # [camera]: models, tests
 
     def run_dir(self, experiment: str, seed: int | None = None) -> Path:
         """runs/<budget>/<experiment>, with a seed-<s> folder below it for every seed but a lone one."""
@@ -126,6 +129,21 @@ class Plan:
             if extra not in names:
                 names.append(extra)
         return names
+
+
+def plan_references(plan: Plan) -> list[str]:
+    """Every sequence or dataset reference the plan uses (training sets and tests), in order."""
+    refs = []
+    for exp in plan.experiments.values():
+        refs += exp.data + exp.real
+    refs += plan.test_sequences() + list(plan.camera.get("tests", []))
+    for key in ("a", "b"):
+        if plan.generalisation.get(key):
+            refs.append(plan.generalisation[key])
+    for key in ("synthetic", "real"):
+        if plan.features.get(key):
+            refs.append(plan.features[key])
+    return list(dict.fromkeys(refs))
 
 
 def split_reference(ref: str) -> tuple[str, str | None]:
@@ -154,9 +172,12 @@ def _budget(raw: dict, name: str) -> Budget:
 
 
 def _tests(where: str, refs, sequences: dict, datasets: dict) -> None:
-    """Every test reference is a sequence or "<dataset>:<split>" of a defined dataset."""
+    """Every test reference is a sequence, "<dataset>:<split>" of a defined dataset, or "<sequence>:all" (every frame
+    of a folded real sequence, for models that never trained on it)."""
     for ref in refs:
         name, split = split_reference(ref)
+        if split == "all" and name in sequences:
+            continue
         if split is None:
             _require_names(where, [name], sequences, "sequence")
         else:
@@ -197,7 +218,9 @@ def _budget_experiments(budget: str, chosen: list[str], experiments: dict, raw: 
         if exp.init and exp.init not in kept:
             raise UserError(f"plan: [budget.{budget}] experiments keeps {exp.name!r} but not {exp.init!r}, "
                             f"which it is fine-tuned from; add {exp.init!r}")
-    matrix, features = raw.get("matrix", {}), raw.get("features", {})
+    matrix, features, camera = raw.get("matrix", {}), raw.get("features", {}), raw.get("camera", {})
+    if "models" in camera:
+        camera["models"] = [m for m in camera["models"] if m in kept]
     if "mixes" in matrix:
         matrix["mixes"] = [m for m in matrix["mixes"] if m in kept]
     if "models" in features:
@@ -211,6 +234,19 @@ def _budget_experiments(budget: str, chosen: list[str], experiments: dict, raw: 
             raise UserError(f"plan: {where} names experiment {name!r}, which [budget.{budget}] experiments "
                             f"leaves out; keep it there")
     return kept
+
+
+def _check_camera(camera: dict, experiments: dict, sequences: dict, datasets: dict) -> None:
+    """[camera]: models are defined experiments that train on synthetic frames only; tests are test references."""
+    unknown = set(camera) - {"models", "tests"}
+    if unknown:
+        raise UserError(f"plan: [camera] has unknown keys {sorted(unknown)}; it takes models = [...] and tests = [...]")
+    _require_names("[camera] models", camera.get("models", []), experiments, "experiment")
+    for name in camera.get("models", []):
+        if experiments[name].real or experiments[name].init:
+            raise UserError(f"plan: [camera] model {name!r} trains on real frames (or from another model); the camera "
+                            f"study compares synthetic-only models, which may be tested on every real photo")
+    _tests("[camera] tests", camera.get("tests", []), sequences, datasets)
 
 
 def load_plan(path: str | Path, budget: str = "full") -> Plan:
@@ -279,6 +315,8 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
     _tests("[sgbm] test", plan.sgbm.get("test", []), sequences, datasets)
     realism = raw.get("realism", {})
     _tests("[realism]", list(realism.get("synthetic", [])) + list(realism.get("real", [])), sequences, datasets)
+    _check_camera(plan.raw.get("camera", {}), experiments, sequences, datasets)
+    plan.camera = dict(plan.raw.get("camera", {}))
     if "compare" in plan.sgbm:
         _require_names("[sgbm] compare", [plan.sgbm["compare"]], experiments, "experiment")
     if "model" in plan.qualitative:

@@ -76,6 +76,9 @@ test = ["syn_test", "real_test"]
 compare = "mix50"
 [qualitative]
 model = "mix50"
+[camera]
+models = ["syn"]
+tests = ["real_test", "syn_test"]
 """
 
 
@@ -140,6 +143,11 @@ def test_smoke_report_files_and_numbers(smoke_report):
     assert doc["headline"]["rows"]["constant"]["real"]["delta"] == pytest.approx(
         doc["groups"]["real_test"]["baselines"]["constant"]["delta_1.25"])
     assert doc["sgbm"]["sequences"]["syn_test"]["sgbm"]["coverage"] > 0.1
+    # The camera study: the square 64x64 model sees a centre crop of the 4:3 photos, scored with the constant on
+    # exactly those pixels, while the trivial rows rest on all of them.
+    cam = doc["camera"]["groups"]["real_test"]
+    own, whole = cam["own_baselines"]["syn"]["constant"], cam["baselines"]["constant"]
+    assert cam["experiments"]["syn"]["n_pixels"] == own["n_pixels"] < whole["n_pixels"]
     html = (out / "report.html").read_text()
     parser = _Numbers()
     parser.feed(html)
@@ -150,6 +158,7 @@ def test_smoke_report_files_and_numbers(smoke_report):
     paths = {p for p, _ in parser.numbers}
     assert "matrix/mix50/real_test/delta_1.25" in paths and "baselines/real_test/constant/delta_1.25" in paths
     assert "headline/rows/mix50/real/delta" in paths and "headline/rows/constant/synthetic/delta_std_seeds" in paths
+    assert "camera/groups/real_test/experiments/syn/delta_1.25" in paths
     # Self-contained: every image is embedded and decodes.
     assert parser.images and all(src.startswith("data:image/png;base64,") for src in parser.images)
     for src in parser.images:

@@ -100,6 +100,32 @@ def headline_blocks(doc: dict) -> list:
     return blocks
 
 
+def camera_blocks(doc: dict) -> list:
+    """The camera study: each synthetic-only model (rows) on each test (columns), mean ± spread over seeds, with the
+    constant depth on the same pixels; the trivial rows on all ground-truth pixels."""
+    c = doc["camera"]
+    tests = [t for t in c["groups"]]
+    head = ["model (trained on)"] + [f"{t} {HEADLINE}" for t in tests]
+    rows = []
+    for m in c["models"]:
+        cells = [f"{c['labels'][m]} ({', '.join(c['trained_on'][m])})"]
+        for t in tests:
+            p = f"camera/groups/{t}"
+            cells.append([Num(f"{p}/experiments/{m}/{HEADLINE}"), " ± ", Num(f"{p}/experiments/{m}/std_seeds/{HEADLINE}"),
+                          " (constant ", Num(f"{p}/own_baselines/{m}/constant/{HEADLINE}"), ")"])
+        rows.append(cells)
+    for b, label in (("constant", "constant depth"), ("ground_plane", "plane fitted to the ground truth (oracle)")):
+        rows.append([label] + [Num(f"camera/groups/{t}/baselines/{b}/{HEADLINE}") for t in tests])
+    return [("p", [f"Synthetic-only models (+ depth) trained on the default plan, on plans matched to a real target "
+                   f"by `scenegen match-real` (its camera's aspect and field of view, its flights' height and pitch, "
+                   f"its depth range) and on a plan randomised over the targets, each tested on every photo of "
+                   f"every real target (none of these models saw a real frame) and on synthetic test worlds. "
+                   f"{HEADLINE} after median scaling, mean ± standard deviation over seeds; in brackets the constant "
+                   f"depth scored on the same pixels (a model of another aspect sees a centre crop of each photo, "
+                   f"never a squashed one). The trivial rows rest on all ground-truth pixels."]),
+            ("table", head, rows)]
+
+
 def group_blocks(doc: dict) -> list:
     """Tests that are sets of worlds (a dataset split): mean over worlds with both spreads, per model."""
     blocks = []
@@ -125,6 +151,8 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
     out = []
     if doc.get("headline", {}).get("rows"):
         out.append(("0. Headline", headline_blocks(doc)))
+    if doc.get("camera"):
+        out.append(("0b. Train for the target's camera and flights", camera_blocks(doc)))
     # 1. data
     rows = [[name, d["kind"], Num(f"data/{name}/frames"), Num(f"data/{name}/gt_frames"), d["resolution"],
              Num(f"data/{name}/mean_luminance"), Num(f"data/{name}/contrast"), Num(f"data/{name}/mean_gradient"),
