@@ -17,25 +17,52 @@ _HELP_TEXTS = {
     "max_reprojection_error": "drop points with a larger mean reprojection error (pixels)",
     "refine_intrinsics": "let bundle adjustment refine the focal length (default: K held fixed)",
     "max_depth": "metres; farther points are left out of the ground truth (metric scale only)",
+    "seed": "seeds every random choice (pycolmap, RANSAC, the robust fits); -1: unseeded, runs differ",
+    "num_threads": "threads for SIFT, matching and mapping; 1 gives bit-identical runs, more (-1: all cores) "
+                   "give the same frames and depth but poses that differ in the 13th digit",
+    "gps_prior": "hold the cameras to their GPS positions inside bundle adjustment (frames with GPS only)",
+    "gps_sigma_horizontal": "GPS east/north standard deviation, metres (prior weight; outlier gate)",
+    "gps_sigma_vertical": "GPS altitude standard deviation, metres (prior weight; outlier gate)",
+    "init_attempts": "models built from different initial image pairs while a model disagrees with GPS",
+    "level": "ground: make the sparse ground plane horizontal (camera GPS altitude is poor); gps: keep GPS up",
 }
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("sequence", help="sequence folder (rgb/ + cameras.json, e.g. from `scenegen import-real`)")
-    add_dataclass_arguments(parser, GtRealOptions, _HELP_TEXTS, choices={"matching": ["sequential", "exhaustive"]})
+    add_dataclass_arguments(parser, GtRealOptions, _HELP_TEXTS,
+                            choices={"matching": ["sequential", "exhaustive"], "level": ["ground", "gps"]})
 
 
 def run(args) -> int:
     opts = resolve_config(GtRealOptions, args)
     stats = compute_real_ground_truth(args.sequence, opts)
     gps = stats["gps"]
-    scale = (f"metric from GPS ({gps['frames']} frames, camera-centre residual {gps['residual_rms_m']:.1f} m rms)"
-             if gps else "arbitrary (no GPS in the frames)")
+    scale = "arbitrary (no GPS in the frames)"
+    if gps:
+        scale = (f"metric from GPS ({gps['inlier_frames']}/{gps['frames']} frames consistent, camera-centre residual "
+                 f"{gps['written_residual_horizontal_rms_m']:.1f} m horizontal, "
+                 f"{gps['written_residual_vertical_rms_m']:.1f} m vertical rms"
+                 f"{', held to GPS in the mapping' if stats['gps_prior'] else ''})")
     print(f"registered {stats['registered_frames']}/{stats['frames']} frames, {stats['points3D_kept']} points "
           f"kept of {stats['points3D']}, mean reprojection error {stats['mean_reprojection_error_px']:.2f} px, "
           f"mean track length {stats['mean_track_length']:.2f}, {stats['depth_pixels_per_frame']:.0f} depth "
           f"pixels per frame ({100 * stats['density']:.3f} % of the image); scale {scale}")
     print(f"wrote depth/, mask/, cameras.json, transforms.json and {STATS_FILE} in {args.sequence}")
+    if gps:
+        print(_up_line(stats["ground_plane"]))
     if stats["unregistered"]:
         print(f"frames without ground truth (not registered): {json.dumps(stats['unregistered'])}")
+    if stats["gps_rejected"]:
+        print(f"frames without ground truth (registered away from their GPS): {json.dumps(stats['gps_rejected'])}")
     return 0
+
+
+def _up_line(ground: dict) -> str:
+    """One line on which way is up in the written world."""
+    if ground.get("levelled"):
+        return (f"up: the ground plane ({ground['tilt_from_gps_up_deg']:.1f} deg from GPS up, "
+                f"{100 * ground['inlier_fraction']:.0f} % of {ground['points']} points on it) made horizontal")
+    tilt = ground.get("tilt_from_gps_up_deg")
+    tilt = f"; the ground plane is {tilt:.1f} deg from it" if tilt is not None else ""
+    return f"up: GPS up ({ground['reason']}){tilt}"
