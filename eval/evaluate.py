@@ -38,17 +38,8 @@ def sequence_max_depth(seq: Sequence) -> float:
 
 
 def ground_truth_is_metric(seq: Sequence) -> bool:
-    """True when the sequence's depth is in metres: synthetic depth always; real depth from `gt-real` when its
-    reconstruction was scaled by GPS (gt_real.json "metric_scale"), not when its scale is arbitrary."""
-    stats = seq.folder / "gt_real.json"
-    if stats.is_file():
-        import json
-
-        try:
-            return bool(json.loads(stats.read_text()).get("metric_scale"))
-        except (OSError, ValueError):
-            return False
-    return seq.has_depth()
+    """True when the sequence's depth is in metres (render.sequence.Sequence.depth_is_metric)."""
+    return seq.depth_is_metric()
 
 
 def frames_with_ground_truth(seq: Sequence, max_frames: int = 0) -> list[int]:

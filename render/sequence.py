@@ -212,6 +212,17 @@ class Sequence:
     def has_depth(self) -> bool:
         return all(f.depth is not None for f in self.frames)
 
+    def depth_is_metric(self) -> bool:
+        """True when depth and poses are in metres: a rendered sequence's always; a real one's from `scenegen gt-real`
+        when its reconstruction was scaled by GPS (gt_real.json "metric_scale"), not when its scale is arbitrary."""
+        stats = self.folder / "gt_real.json"
+        if stats.is_file():
+            try:
+                return bool(json.loads(stats.read_text()).get("metric_scale"))
+            except (OSError, ValueError):
+                return False
+        return self.has_depth()
+
     def rgb(self, i: int) -> np.ndarray:
         """(H, W, 3) uint8 of frame position i (not frame index)."""
         return read_rgb(self.folder / self.frames[i].rgb)

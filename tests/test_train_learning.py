@@ -128,3 +128,39 @@ def test_train_takes_a_dataset_folder_with_its_splits(worlds, tmp_path):
     start = _records(run, "start")[0]
     assert sorted(map(str, start["frame_offsets"])) == sorted(str(root / w.name) for w in worlds["train"][:2])
     assert start["validation_worlds"] == [str(root / worlds["val"].name)]
+
+
+def _as_sparse_real(folder, out, keep: float = 0.01, seed: int = 0):
+    """A copy of a ray-cast world as a real sequence with structure-from-motion-like ground truth: `keep` of the
+    depth pixels (random points), the poses of every frame, meta kind "real"."""
+    import shutil
+
+    from render.images import read_mask, write_png
+
+    shutil.copytree(folder, out)
+    rng = np.random.default_rng(seed)
+    for mask_path in sorted((out / "mask").glob("*.png")):
+        mask = read_mask(mask_path) & (rng.random(read_mask(mask_path).shape) < keep)
+        write_png(mask_path, np.where(mask, 255, 0).astype(np.uint8))
+    meta = json.loads((out / "meta.json").read_text())
+    (out / "meta.json").write_text(json.dumps({**meta, "kind": "real"}))
+    return out
+
+
+def test_real_frames_learn_from_their_own_sfm(worlds, tmp_path):
+    """--real-supervision sfm: real triplets with sparse SfM depth and poses (a hundredth of the pixels) get the
+    depth loss; a real-only model so trained lowers it and beats a constant on an unseen world."""
+    from train.trainer import train
+
+    real = [str(_as_sparse_real(w, tmp_path / f"real-{w.name}", seed=k)) for k, w in enumerate(worlds["train"])]
+    cfg = _cfg(worlds, tmp_path / "sfm", data=[], real=real, supervision="depth", real_supervision=["sfm"],
+               max_steps=60)
+    run = train(cfg, log=lambda s: None)
+    losses = _records(run, "train")
+    first, last = np.mean([r["depth"] for r in losses[:5]]), np.mean([r["depth"] for r in losses[-5:]])
+    assert first > 0 and last < 0.6 * first, (first, last)
+    net, const = _delta(run / "last.pt", worlds["test"])
+    assert net > const + 0.1, (net, const)
+    # photometric only: the same real frames carry no depth loss at all
+    plain = train(_cfg(worlds, tmp_path / "photo", data=[], real=real, max_steps=2), log=lambda s: None)
+    assert all(r["depth"] == 0.0 for r in _records(plain, "train"))

@@ -10,6 +10,7 @@ from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
 from train.supervision import SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
+REAL_SIGNALS = ("photometric", "sfm")
 DATA_RESOLUTION = "data"  # --resolution data: the training frames' own size
 
 
@@ -53,6 +54,10 @@ class TrainConfig:
     # term a mean intensity error (~0.1); weighted 1:1, the depth loss's gradient on the depth head starts
     # ~10x the photometric term's and ends ~2-3x (BENCHMARKS.md, "Supervision"): strong, not drowning it.
     depth_weight: float = 1.0
+    # What real triplets learn from: "photometric" (the paper's objective, always on) and, with "sfm", their own
+    # structure-from-motion reconstruction (`scenegen gt-real`): its sparse depth in the depth loss and, with
+    # --supervision depth+pose, its GPS-scaled poses in their warps, as synthetic triplets have exact ones.
+    real_supervision: list[str] = field(default_factory=lambda: ["photometric"])
     pose_weight: float = 0.05         # the pose loss is metres + 50 x radians (train/supervision.py)
     depth_output: str = "auto"        # disparity (the paper's), log, or auto: disparity for none, log otherwise
     min_depth: float = 0.0            # 0: the output's default (disparity 0.1 m, log 1 m)
@@ -102,6 +107,9 @@ HELP_TEXTS = {
     "supervision": "none (the paper's self-supervised objective), depth (+ scale-invariant log loss on the exact "
                    "depth of synthetic frames) or depth+pose (+ metric depth loss, known poses, pose loss)",
     "depth_weight": "weight of the depth loss beside the photometric term",
+    "real_supervision": "what real triplets learn from, one or more of: photometric (the paper's objective, always "
+                        "on), sfm (their own `scenegen gt-real` reconstruction: sparse depth in the depth loss, and "
+                        "its GPS-scaled poses in the warps with --supervision depth+pose)",
     "pose_weight": "weight of the pose loss (metres + 50 x radians) with --supervision depth+pose",
     "depth_output": "how the network's sigmoid becomes depth: disparity (the paper's), log, or auto "
                     "(disparity with --supervision none, log otherwise; with --init the checkpoint's)",
@@ -190,7 +198,12 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError(f"--depth-output {cfg.depth_output} is not one of auto, {', '.join(DEPTH_OUTPUTS)}")
     if cfg.pose_input not in ("auto",) + POSE_INPUTS:
         raise UserError(f"--pose-input {cfg.pose_input} is not one of auto, {', '.join(POSE_INPUTS)}")
-    if cfg.supervision != "none" and not cfg.data:
+    unknown = sorted(set(cfg.real_supervision) - set(REAL_SIGNALS))
+    if unknown or not cfg.real_supervision:
+        raise UserError(f"--real-supervision {' '.join(unknown or ['(none)'])} is not one of {', '.join(REAL_SIGNALS)}")
+    if "sfm" in cfg.real_supervision and not cfg.real:
+        raise UserError("--real-supervision sfm supervises real frames; give them with --real")
+    if cfg.supervision != "none" and not cfg.data and "sfm" not in cfg.real_supervision:
         raise UserError(f"--supervision {cfg.supervision} learns from synthetic frames; give them with --data")
     if not (cfg.depth_weight >= 0 and cfg.pose_weight >= 0):
         raise UserError("--depth-weight and --pose-weight must be 0 or more")

@@ -14,7 +14,8 @@ from render.sequence import Sequence, read_sequence
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 from train.augment import AugmentSettings, draw_params, identity_params
-from train.model_camera import ModelCamera, Placement, canvas_intrinsics, place_depth, place_rgb, placement
+from train.model_camera import (ModelCamera, Placement, canvas_intrinsics, place_depth, place_rgb, place_sparse_depth,
+                                placement)
 from train.triplets import choose_frame_offset, runs, triplets_in_runs
 
 DEPTH_SAMPLE_FRAMES = 3  # frames whose median depth sets the automatic frame offset
@@ -33,6 +34,7 @@ class SequenceSource:
     train_triplets: list[tuple[int, int, int]]
     val_triplets: list[tuple[int, int, int]]
     is_real: bool
+    supervised: bool = False        # its known depth and poses supervise (synthetic: exact; real: its own SfM)
     _cache: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
@@ -62,15 +64,17 @@ class SequenceSource:
         if key not in self._cache:
             depth, mask = self.sequence.depth(pos), self.sequence.mask(pos)
             valid = mask & np.isfinite(depth) & (depth > 0) & (depth < (self.sequence.max_depth or np.inf))
-            depth, valid = place_depth(depth, valid, self.placement)
+            place = place_sparse_depth if self.is_real else place_depth
+            depth, valid = place(depth, valid, self.placement)
             self._cache[key] = (np.where(valid, depth, 0.0).astype(np.float32), valid.astype(bool))
         return self._cache[key]
 
-    @property
-    def supervisable(self) -> bool:
-        """Exact depth and poses exist: a synthetic sequence with depth and a pose for every frame."""
-        return (not self.is_real and self.sequence.has_depth()
-                and all(f.camera_to_world is not None for f in self.sequence.frames))
+    def known(self, triplet: tuple[int, int, int]) -> bool:
+        """The sequence supervises and the reference's depth and the three frames' poses are known (exact for a
+        synthetic sequence; for a real one, its SfM registered all three frames)."""
+        frames = [self.sequence.frames[p] for p in triplet]
+        return (self.supervised and frames[1].depth is not None
+                and all(f.camera_to_world is not None for f in frames))
 
     def val_frames(self, limit: int) -> list[int]:
         """Up to `limit` held-out positions, evenly spread."""
@@ -112,7 +116,7 @@ def choose_model_camera(sequences: list[Sequence], width: int, height: int, hfov
 
 
 def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_flow: float,
-                val_fraction: float, is_real: bool) -> SequenceSource:
+                val_fraction: float, is_real: bool, supervised: bool = False) -> SequenceSource:
     """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError."""
     folder = seq.folder
     poses = None if any(f.camera_to_world is None for f in seq.frames) else seq.poses()
@@ -129,7 +133,10 @@ def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_fl
         raise UserError(f"sequence {folder} has no run of {2 * offset + 1} frames without a cut for frame offset "
                         f"{offset}; give more frames or a smaller --frame-offset")
     where = placement(intr, camera, cover=True)
-    return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real)
+    if is_real and supervised and not any(f.depth is not None and f.camera_to_world is not None for f in seq.frames):
+        raise UserError(f"--real-supervision sfm: {folder} has no structure-from-motion depth and poses; run "
+                        f"`scenegen gt-real {folder}` on it first")
+    return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real, supervised)
 
 
 def open_folder(folder: str, width: int, height: int, frame_offset: int = 0, target_flow: float = 0.03,
@@ -193,7 +200,7 @@ class TripletData:
         out = {"images": torch.from_numpy(np.ascontiguousarray(frames)), "K": torch.from_numpy(src.K).float(),
                "params": torch.from_numpy(params)}
         if self.supervised:
-            known = src.supervisable
+            known = src.known(triplet)
             if known:
                 depth, valid = src.depth_at(triplet[1])
                 poses = np.stack([src.sequence.frames[p].camera_to_world for p in triplet])

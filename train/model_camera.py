@@ -170,6 +170,20 @@ def place_depth(depth: np.ndarray, valid: np.ndarray, p: Placement) -> tuple[np.
     return d, v > 0.5
 
 
+def place_sparse_depth(depth: np.ndarray, valid: np.ndarray, p: Placement) -> tuple[np.ndarray, np.ndarray]:
+    """Sparse depth (structure-from-motion points, a fraction of a percent of the pixels) -> the canvas: every valid
+    pixel is carried to the canvas pixel its centre lands on, the nearest depth winning where several land on one
+    (resampling would lose most points when the image shrinks)."""
+    v, u = np.nonzero(valid)
+    cu = np.rint((u + 0.5) * (p.rw / p.in_w) - 0.5 - p.left).astype(np.int64)
+    cv = np.rint((v + 0.5) * (p.rh / p.in_h) - 0.5 - p.top).astype(np.int64)
+    inside = (cu >= 0) & (cu < p.out_w) & (cv >= 0) & (cv < p.out_h)
+    out = np.full((p.out_h, p.out_w), np.inf, dtype=np.float32)
+    np.minimum.at(out, (cv[inside], cu[inside]), depth[v[inside], u[inside]].astype(np.float32))
+    seen = np.isfinite(out)
+    return np.where(seen, out, 0.0).astype(np.float32), seen
+
+
 def depth_to_input(depth: torch.Tensor, p: Placement) -> tuple[torch.Tensor, torch.Tensor]:
     """(B, 1, out_h, out_w) canvas depth -> ((B, 1, in_h, in_w) depth, (B, 1, in_h, in_w) bool seen): every input
     pixel takes the depth at its own position on the canvas (bilinear); pixels that fall outside the canvas (cropped

@@ -57,7 +57,7 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
     zero = depth.sum() * 0.0
     losses = {"depth": zero, "pose": zero}
     warp_poses = poses
-    if settings.supervision != "none" and "supervised" in batch:
+    if "supervised" in batch:      # supervision from exact synthetic depth, or from the real frames' own SfM
         known = batch["supervised"].to(device)
         gt_depth, gt_valid, gt_poses = known_targets(batch, params, device)
         gt_valid = gt_valid & known[:, None, None, None]

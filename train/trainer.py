@@ -179,11 +179,18 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
     synthetic_seqs = [read_training_sequence(f) for f in train_folders]
     real_seqs = [read_training_sequence(f) for f in cfg.real]
     camera = choose_model_camera(synthetic_seqs or real_seqs, width, height, cfg.hfov_deg, init_camera(cfg))
-    open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real)  # noqa: E731
+    sfm = "sfm" in cfg.real_supervision
+    if sfm and cfg.supervision == "depth+pose":
+        for q in real_seqs:
+            if not q.depth_is_metric():
+                raise UserError(f"--real-supervision sfm with --supervision depth+pose needs metric poses, but the "
+                                f"reconstruction of {q.folder} has no GPS scale; use --supervision depth")
+    open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
+                                          supervised=sfm if real else cfg.supervision != "none")
     synthetic = [open_(q, False) for q in synthetic_seqs]
     real = [open_(q, True) for q in real_seqs]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
-    data = TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none")
+    data = TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none" or sfm)
     return data, val_sequences, camera
 
 
