@@ -88,8 +88,9 @@ def fit_similarity_robust(src: np.ndarray, dst: np.ndarray, gate: float, sigma=(
     rng = np.random.default_rng(seed)
     best, best_cost = None, (0, 0.0)
     for _ in range(trials if len(src) > 3 else 0):
+        sample = rng.choice(len(src), 3, replace=False)
         try:
-            model = fit_similarity(*(a[rng.choice(len(src), 3, replace=False)] for a in (src, dst)))
+            model = fit_similarity(src[sample], dst[sample])
         except ValueError:
             continue
         r = _whitened_residuals(*model, src, dst, sigma)

@@ -50,6 +50,7 @@ from eval.geo import (
     chain_similarity,
     fit_horizontal_similarity,
     fit_plane_robust,
+    fit_similarity,
     fit_similarity_robust,
     geodetic_to_enu,
     rotation_about,
@@ -84,7 +85,8 @@ GOOD_COVERAGE = 0.9                 # a model that registers this share of the f
 GROUND_RADIUS_M = 100.0             # ground plane from points within this horizontal distance of a camera
 GROUND_THRESHOLD_M = 2.0            # a point within this distance of the plane is on the ground
 MIN_GROUND_POINTS = 50
-MAX_LEVEL_TILT_DEG = 15.0           # a ground plane tilted more than this from GPS up is not trusted
+MAX_LEVEL_TILT_DEG = 60.0           # a ground plane tilted more than this from GPS up is not trusted
+LEVEL_MAX_WORSENING = 1.25          # levelling may not make the east / north GPS residual worse than this factor
 HEIGHT_RADIUS_M = 40.0              # camera height above the 10th-percentile point within this radius
 MIN_PAIR_DISTANCE_SIGMAS = 4.0      # GPS/SfM distance ratios over pairs at least this many sigmas apart
 
@@ -264,16 +266,15 @@ def _mapping_options(opts: GtRealOptions, use_priors: bool):
 
 
 def model_gps_check(recon, priors: dict[str, np.ndarray] | None, opts: GtRealOptions) -> dict:
-    """How a model agrees with the GPS track: registered frames, those with GPS, and those within GPS_GATE
-    sigmas of their GPS after a robust similarity fit ("consistent"; all registered frames without GPS)."""
-    names = sorted(im.name for im in recon.images.values() if im.has_pose)
-    with_gps = [n for n in names if priors and n in priors]
-    check = {"registered": len(names), "with_gps": len(with_gps), "consistent": len(names)}
+    """How a model agrees with the GPS track: registered frames, those with GPS, and those consistent with
+    their GPS after align_to_gps (all registered frames count as consistent without GPS)."""
+    centres = {im.name: im.projection_center() for im in recon.images.values() if im.has_pose}
+    with_gps = [n for n in centres if priors and n in priors]
+    check = {"registered": len(centres), "with_gps": len(with_gps), "consistent": len(centres)}
     if len(with_gps) >= 3:
-        centres = {im.name: im.projection_center() for im in recon.images.values() if im.has_pose}
-        src, dst = np.stack([centres[n] for n in with_gps]), np.stack([priors[n] for n in with_gps])
-        inliers = fit_similarity_robust(src, dst, GPS_GATE, _gps_sigma(opts), _rng_seed(opts))[3]
-        check["consistent"] = int(inliers.sum()) + len(names) - len(with_gps)
+        points = _kept_points(recon, opts)[1]
+        consistent = align_to_gps(centres, priors, points, opts)[1]
+        check["consistent"] = len(consistent) + len(centres) - len(with_gps)
     return check
 
 
@@ -411,10 +412,53 @@ def _residual_stats(pred: np.ndarray, enu: np.ndarray) -> dict:
             "residual_vertical_rms_m": float(np.sqrt(np.mean(d[:, 2] ** 2)))}
 
 
+def gps_consistent(pred: np.ndarray, enu: np.ndarray, opts: GtRealOptions, inliers: np.ndarray | None = None):
+    """(mask of the frames within GPS_GATE sigmas of their GPS, (horizontal, altitude) sigma used). Each sigma is
+    the given one or, where the residuals of the inliers (default: all frames) spread wider, that spread
+    (robust: from their median): consumer GPS can be worse than assumed (caliterra: about 9 m east / north and
+    an altimeter drifting 110 m through the flight), and then a fixed gate would reject good frames, while a
+    model registered tens of metres away from its GPS stays out."""
+    d = np.asarray(pred, float) - np.asarray(enu, float)
+    use = np.ones(len(d), bool) if inliers is None else np.asarray(inliers, bool)
+    dz = d[:, 2] - np.median(d[use, 2])
+    d_h2 = np.sum(d[:, :2] ** 2, axis=1)
+    # median |d|^2 of 2-D Gaussian noise is 2 ln 2 sigma^2; median |dz| of 1-D noise is sigma / 1.4826
+    sigma_h = max(opts.gps_sigma_horizontal, math.sqrt(float(np.median(d_h2[use])) / (2.0 * math.log(2.0))))
+    sigma_v = max(opts.gps_sigma_vertical, 1.4826 * float(np.median(np.abs(dz[use]))))
+    whitened = np.sqrt(d_h2 / sigma_h ** 2 + (dz / sigma_v) ** 2)
+    return whitened <= GPS_GATE, (sigma_h, sigma_v)
+
+
+def _refine(fit, src: np.ndarray, enu: np.ndarray, inliers: np.ndarray, opts: GtRealOptions):
+    """fit(src, enu) -> (s, R, t) on the inliers, re-gated by gps_consistent (sigmas from the inliers), until the
+    inliers stop changing; (similarity, inliers)."""
+    model = fit(src[inliers], enu[inliers])
+    for _ in range(20):
+        new = gps_consistent(_apply(model, src), enu, opts, inliers)[0]
+        if new.sum() < 3 or np.array_equal(new, inliers):
+            break
+        inliers = new
+        model = fit(src[inliers], enu[inliers])
+    return model, inliers
+
+
+def _horizontal_rms(similarity, src: np.ndarray, enu: np.ndarray) -> float:
+    """RMS east / north distance (metres) of the mapped src from enu."""
+    return float(np.sqrt(np.mean(np.sum((_apply(similarity, src) - enu)[:, :2] ** 2, axis=1))))
+
+
+def _fit_3d(src: np.ndarray, enu: np.ndarray, opts: GtRealOptions):
+    """Robust similarity src -> enu: RANSAC at the given sigmas, then least squares on the frames gps_consistent
+    keeps; (similarity, inlier mask)."""
+    inliers = fit_similarity_robust(src, enu, GPS_GATE, _gps_sigma(opts), _rng_seed(opts))[3]
+    return _refine(fit_similarity, src, enu, inliers, opts)
+
+
 def gps_alignment(centres: dict[int, np.ndarray], gps: dict[int, tuple], min_frames: int,
-                  sigma=(5.0, 5.0, 10.0), seed: int | None = 0, reference: tuple | None = None):
-    """Similarity SfM -> ENU from camera centres with GPS that ignores GPS outliers (frames more than GPS_GATE
-    sigmas from their GPS, per axis); (s, R, t, info) or None when too few/degenerate."""
+                  opts: GtRealOptions | None = None, reference: tuple | None = None):
+    """Similarity SfM -> ENU from camera centres with GPS that ignores GPS outliers (see gps_consistent):
+    RANSAC, then least squares on the consistent frames; (s, R, t, info) or None when too few/degenerate."""
+    opts = opts or GtRealOptions()
     common = sorted(i for i in centres if i in gps)
     if len(common) < max(min_frames, 3):
         return None
@@ -423,7 +467,7 @@ def gps_alignment(centres: dict[int, np.ndarray], gps: dict[int, tuple], min_fra
     src = np.stack([centres[i] for i in common])
     if _spread(enu) < 1.0:   # the camera hardly moved: no scale
         return None
-    s, R, t, inliers = fit_similarity_robust(src, enu, GPS_GATE, sigma, seed)
+    (s, R, t), inliers = _fit_3d(src, enu, opts)
     pred = _apply((s, R, t), src)
     info = {"frames": len(common), "inlier_frames": int(inliers.sum()), "scale": s,
             **_residual_stats(pred[inliers], enu[inliers]),
@@ -441,36 +485,46 @@ def _horizontal_near(points: np.ndarray, centres: np.ndarray, radius: float) -> 
 
 
 def ground_plane(points: np.ndarray, centres: np.ndarray, seed: int | None) -> dict | None:
-    """Robust plane of the sparse points near the cameras (metric, roughly Z-up world); None if too few."""
+    """Robust plane of the sparse points near the cameras (metric, roughly Z-up world), its normal towards the
+    cameras; None if too few points."""
     near = points[_horizontal_near(points, centres, GROUND_RADIUS_M)]
     fit = fit_plane_robust(near, GROUND_THRESHOLD_M, seed=seed)
     if fit is None or fit[2].sum() < MIN_GROUND_POINTS:
         return None
-    normal, _, inliers = fit
+    normal, centre, inliers = fit
+    normal = normal if np.median((centres - centre) @ normal) >= 0 else -normal
     return {"normal_in_gps_world": [float(v) for v in normal],
-            "tilt_from_gps_up_deg": math.degrees(math.acos(min(1.0, float(normal[2])))),
+            "tilt_from_gps_up_deg": math.degrees(math.acos(float(np.clip(normal[2], -1.0, 1.0)))),
             "points": len(near), "inlier_fraction": float(inliers.mean())}
 
 
-def level_to_ground(similarity, points: np.ndarray, cams: np.ndarray, cams_enu: np.ndarray, opts: GtRealOptions):
+def level_to_ground(similarity, inliers: np.ndarray, points: np.ndarray, src: np.ndarray, enu: np.ndarray,
+                    opts: GtRealOptions):
     """The GPS similarity (model -> ENU), levelled where opts.level is "ground" and the ground plane is trusted:
     turned about the camera centroid so the plane is horizontal, then scale, heading and position refitted to
-    the GPS east / north of the consistent cameras (cams, model; cams_enu) and their mean altitude.
-    ((s, R, t), ground-plane record)."""
-    world_cams = _apply(similarity, cams)
+    the GPS east / north (and mean altitude) of the consistent cameras (src: model centres, enu: their GPS).
+    Not levelled when that makes the east / north fit more than LEVEL_MAX_WORSENING worse than GPS up does.
+    ((s, R, t), inliers, ground-plane record)."""
+    world_cams = _apply(similarity, src[inliers])
     plane = ground_plane(_apply(similarity, points), world_cams, _rng_seed(opts))
     if plane is None:
-        return similarity, {"levelled": False, "reason": "too few ground points for a plane"}
+        return similarity, inliers, {"levelled": False, "reason": "too few ground points for a plane"}
     if opts.level != "ground":
-        return similarity, {**plane, "levelled": False, "reason": "--level gps"}
+        return similarity, inliers, {**plane, "levelled": False, "reason": "--level gps"}
     if plane["tilt_from_gps_up_deg"] > MAX_LEVEL_TILT_DEG:
-        return similarity, {**plane, "levelled": False,
-                            "reason": f"ground plane more than {MAX_LEVEL_TILT_DEG:g} deg from GPS up: not trusted"}
+        return similarity, inliers, {**plane, "levelled": False,
+                                     "reason": f"ground plane more than {MAX_LEVEL_TILT_DEG:g} deg from GPS up"}
     turn = rotation_between(plane["normal_in_gps_world"], [0.0, 0.0, 1.0])
     level = chain_similarity(similarity, rotation_about(turn, world_cams.mean(0)))
-    refit = fit_horizontal_similarity(_apply(level, cams), cams_enu)
-    yaw = math.degrees(math.atan2(refit[1][1, 0], refit[1][0, 0]))
-    return chain_similarity(level, refit), {**plane, "levelled": True, "refit_scale": refit[0], "refit_yaw_deg": yaw}
+    levelled, level_inliers = _refine(
+        lambda a, b: chain_similarity(level, fit_horizontal_similarity(_apply(level, a), b)), src, enu, inliers, opts)
+    rms_level = _horizontal_rms(levelled, src[level_inliers], enu[level_inliers])
+    rms_gps = _horizontal_rms(similarity, src[level_inliers], enu[level_inliers])
+    record = {**plane, "horizontal_rms_levelled_m": rms_level, "horizontal_rms_gps_up_m": rms_gps}
+    if rms_level > LEVEL_MAX_WORSENING * rms_gps:
+        return similarity, inliers, {**record, "levelled": False,
+                                     "reason": "levelling worsens the east / north fit to GPS"}
+    return levelled, level_inliers, {**record, "levelled": True}
 
 
 def _registered_frames(recon, seq: Sequence):
@@ -515,15 +569,18 @@ def camera_geometry(frames: list[FrameGroundTruth], points: np.ndarray) -> dict:
 
 
 def _written_gps_check(frames: list[FrameGroundTruth], gps: dict, info: dict, opts: GtRealOptions) -> dict:
-    """Residuals of the written camera centres against GPS, and GPS / written distance ratios over camera pairs
-    at least MIN_PAIR_DISTANCE_SIGMAS horizontal sigmas apart (1 where the scale is right)."""
+    """Residuals of the written camera centres against GPS, and GPS / written distance ratios (3-D and east /
+    north) over camera pairs at least MIN_PAIR_DISTANCE_SIGMAS horizontal sigmas apart (1 where the scale is right)."""
     enu_by, _ = gps_to_enu(gps, info["reference_lat_lon_alt"])
     use = [f for f in frames if f.index in enu_by]
     cams = np.stack([f.camera_to_world[:3, 3] for f in use])
     enu = np.stack([enu_by[f.index] for f in use])
-    ratios = pair_distance_ratios(enu, cams, MIN_PAIR_DISTANCE_SIGMAS * opts.gps_sigma_horizontal)
+    min_distance = MIN_PAIR_DISTANCE_SIGMAS * opts.gps_sigma_horizontal
+    ratios = pair_distance_ratios(enu, cams, min_distance)
+    horizontal = pair_distance_ratios(enu[:, :2], cams[:, :2], min_distance)
     return {"written_" + k: v for k, v in _residual_stats(cams, enu).items()} | {
-        "pair_distance_ratio_p5_p50_p95": _percentiles(ratios), "pairs": len(ratios)}
+        "pair_distance_ratio_p5_p50_p95": _percentiles(ratios), "pairs": len(ratios),
+        "pair_horizontal_distance_ratio_p5_p50_p95": _percentiles(horizontal), "horizontal_pairs": len(horizontal)}
 
 
 def _kept_points(recon, opts: GtRealOptions) -> tuple[list[int], np.ndarray]:
@@ -533,18 +590,33 @@ def _kept_points(recon, opts: GtRealOptions) -> tuple[list[int], np.ndarray]:
     return ids, np.array([recon.points3D[pid].xyz for pid in ids], float).reshape(-1, 3)
 
 
+def align_to_gps(centres: dict, enu: dict, points: np.ndarray, opts: GtRealOptions):
+    """Model -> written world from camera centres and their ENU GPS (dicts; keys in both count; points: model
+    coordinates, for the ground plane): the robust similarity, levelled (level_to_ground).
+    ((s, R, t), keys of the GPS-consistent frames, ground-plane record)."""
+    keys = sorted(k for k in centres if k in enu)
+    src, dst = np.stack([centres[k] for k in keys]), np.stack([enu[k] for k in keys])
+    similarity, inliers, ground = level_to_ground(*_fit_3d(src, dst, opts), points, src, dst, opts)
+    return similarity, {k for k, ok in zip(keys, inliers) if ok}, ground
+
+
 def _world_similarity(centres: dict, gps: dict, xyz: np.ndarray, opts: GtRealOptions):
-    """Model -> written world: GPS-aligned and levelled; ((s, R, t), GPS record, ground-plane record), or the
-    identity and None, None without (enough) GPS."""
-    align = gps_alignment(centres, gps, opts.min_gps_frames, _gps_sigma(opts), _rng_seed(opts))
+    """Model -> written world: GPS-aligned (gps_alignment) and levelled (level_to_ground); ((s, R, t), GPS
+    record, ground-plane record), or the identity and None, None without (enough) GPS."""
+    align = gps_alignment(centres, gps, opts.min_gps_frames, opts)
     if align is None:
         return (1.0, np.eye(3), np.zeros(3)), None, None
-    s, R, t, info = align
+    info = align[3]
     enu_by, _ = gps_to_enu(gps, info["reference_lat_lon_alt"])
-    good = [i for i in sorted(centres) if i in gps and i not in info["outliers"]]
-    similarity, ground = level_to_ground((s, R, t), xyz, np.stack([centres[i] for i in good]),
-                                         np.stack([enu_by[i] for i in good]), opts)
-    info["scale_before_levelling"], info["scale"] = s, float(similarity[0])
+    keys = sorted(i for i in centres if i in gps)
+    src, dst = np.stack([centres[i] for i in keys]), np.stack([enu_by[i] for i in keys])
+    inliers = np.array([i not in info["outliers"] for i in keys])
+    similarity, inliers, ground = level_to_ground(align[:3], inliers, xyz, src, dst, opts)
+    info["outliers"] = [i for i, ok in zip(keys, inliers) if not ok]
+    info["inlier_frames"] = int(inliers.sum())
+    info["scale_before_levelling"], info["scale"] = info["scale"], float(similarity[0])
+    sigmas = gps_consistent(_apply(similarity, src), dst, opts, inliers)[1]
+    info["horizontal_sigma_used_m"], info["altitude_sigma_used_m"] = sigmas
     return similarity, info, ground
 
 
@@ -588,7 +660,8 @@ def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions):
 
 
 def write_ground_truth(seq: Sequence, frames: list[FrameGroundTruth], stats: dict, staging: Path) -> None:
-    """Stage depth + mask files, then move them in and rewrite cameras.json / transforms.json atomically."""
+    """Stage depth + mask files, then move them in and rewrite cameras.json / transforms.json atomically. Frames
+    without ground truth get no depth, mask or pose."""
     by_index = {f.index: f for f in frames}
     staged = []
     for f in frames:
@@ -606,12 +679,12 @@ def write_ground_truth(seq: Sequence, frames: list[FrameGroundTruth], stats: dic
             rec.depth, rec.mask = f"depth/{frame_name(rec.index)}.exr", f"mask/{frame_name(rec.index)}.png"
             rec.camera_to_world = gt.camera_to_world
             rec.extra["sfm_registered"] = True
-        else:
-            rec.depth = rec.mask = None
-            rec.extra["sfm_registered"] = False
+        else:       # no pose either: one from an earlier run, or one far from the frame's GPS, would mislead
+            rec.depth = rec.mask = rec.camera_to_world = None
+            rec.extra["sfm_registered"] = rec.index not in stats["unregistered"]
         rec.extra.pop("gps_rejected", None)
         if rec.index in stats["gps_rejected"]:
-            rec.extra["gps_rejected"] = True     # registered, but not where its GPS says: no ground truth
+            rec.extra["gps_rejected"] = True     # registered, but not where its GPS says
         records.append(rec)
     doc["frames"] = [r.to_json() for r in records]
     doc["depth"] = {"kind": "planar_z", "units": "metres" if stats["metric_scale"] else "arbitrary (no GPS)",
