@@ -138,7 +138,7 @@ def fit_plane_robust(points: np.ndarray, threshold: float, seed: int = 0, trials
         return None
     for _ in range(3):        # least squares on the inliers, then the inliers of that plane
         centre = points[best].mean(0)
-        normal = np.linalg.svd(points[best] - centre)[2][2]
+        normal = np.linalg.svd(points[best] - centre, full_matrices=False)[2][2]
         refit = np.abs((points - centre) @ normal) <= threshold
         if refit.sum() < 3 or np.array_equal(refit, best):
             break
