@@ -7,9 +7,10 @@ held fixed. Where the frames carry GPS:
   adjustments hold the cameras to them (covariance-weighted, Cauchy beyond the 95 % radius:
   ``--gps-sigma-horizontal`` / ``--gps-sigma-vertical``), so the model is metric and in ENU while it is built;
 - every model is checked against the GPS track (a robust similarity fit; a frame more than GPS_GATE sigmas
-  from its GPS is inconsistent). Over flat land an initial image pair can seed a folded model (the two-fold
-  ambiguity of a homography-dominated pair: on the 42 lewis photos two of eight initial pairs did); then
-  the model is rebuilt from the next initial pair (``--init-attempts``) and the most consistent kept;
+  from its GPS is inconsistent). Over flat land an initial image pair can seed a folded model (on the 42
+  lewis photos with exhaustive matching, COLMAP's own choice and two of the eight pairs with most matches did,
+  likely the two-fold ambiguity of a homography-dominated pair); then the model is rebuilt from the next
+  initial pair (``--init-attempts``) and the most consistent one kept;
 - the kept model is aligned to ENU by that robust fit, and frames still inconsistent with their GPS get
   no ground truth (listed in gt_real.json "gps" "outliers");
 - then levelled (``--level ground``, the default): the robust plane of the sparse ground points near the
@@ -344,8 +345,9 @@ def _checked_mapping(db: Path, priors, opts: GtRealOptions, use_priors: bool, lo
             continue
         check = model_gps_check(recon, priors, opts)
         attempts.append({"initial_pair": [names[pair[0]], names[pair[1]]], **check})
-        log(f"gt-real: model from initial pair {names[pair[0]]} + {names[pair[1]]}: {check['registered']} frames, "
-            f"{check['consistent']} consistent with GPS")
+        gps_note = f", {check['consistent']} consistent with GPS" if check["with_gps"] else ""
+        log(f"gt-real: model from initial pair {names[pair[0]]} + {names[pair[1]]}: {check['registered']} frames"
+            f"{gps_note}")
         if best is None or (check["consistent"], check["registered"]) > (best[1]["consistent"], best[1]["registered"]):
             best = (recon, check)
         if _good_enough(check, cache.num_images()):
