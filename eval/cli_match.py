@@ -44,6 +44,21 @@ def run_sfm_where_missing(folders: list[str], log=print) -> None:
             compute_real_ground_truth(folder, GtRealOptions(matching=matching), log=log)
 
 
+def import_commands(real: list[str]) -> list[str]:
+    """The `scenegen import-real` command that made each real folder (from its meta.json), for the plan's header."""
+    lines = []
+    for folder in real:
+        try:
+            meta = json.loads((Path(folder) / "meta.json").read_text())
+        except (OSError, ValueError):
+            continue
+        if meta.get("kind") == "real" and meta.get("source"):
+            size = (meta.get("import_config") or {}).get("resolution")
+            lines.append(f"  scenegen import-real {meta['source']}" + (f" --resolution {size}" if size else "")
+                         + f" --out {folder}")
+    return lines
+
+
 def table(doc: dict) -> str:
     def cell(side, key):
         p = doc.get(side, {}).get(key)
@@ -52,6 +67,8 @@ def table(doc: dict) -> str:
     lines = [f"{'':28s} {'target (5 / 50 / 95 %)':>26s} {'plan (ray cast)':>26s}"]
     for key, label in KEYS:
         lines.append(f"{label:28s} {cell('target', key):>26s} {cell('synthetic', key):>26s}")
+        if key == "depth_m" and doc.get("synthetic", {}).get("depth_at_target_gt_m"):
+            lines.append(f"{'  at the target GT pixels':28s} {'':>26s} {cell('synthetic', 'depth_at_target_gt_m'):>26s}")
     for key, label, fmt in (("hfov_deg", "horizontal field of view", "{:.1f} deg"), ("aspect", "aspect", "{:.3f}")):
         t, s = doc["target"].get(key), doc.get("synthetic", {}).get(key)
         lines.append(f"{label:28s} {fmt.format(t) if t else '-':>26s} {fmt.format(s) if s else '-':>26s}")
@@ -81,8 +98,9 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
     plan = matched_plan(target, base_raw, resolution, name or stem)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
     header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
-              "  scenegen match-real " + " ".join(real) + f" --out {out}" + (f" --base {base}" if base else "")
-              + (f" --resolution {resolution}" if resolution else ""),
+              *import_commands(real),
+              "  scenegen match-real " + " ".join(real) + (" --sfm" if sfm else "") + f" --out {out}"
+              + (f" --base {base}" if base else "") + (f" --resolution {resolution}" if resolution else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
@@ -94,7 +112,7 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
     write_plan(out_path, plan, header)
     doc = {"target": target, "plan": str(out_path), "base": base or None}
     if worlds > 0:
-        doc["synthetic"] = measure_plan(out_path, worlds, log=log)
+        doc["synthetic"] = measure_plan(out_path, worlds, log=log, gt_positions=target.get("gt_position_histogram"))
     for path in (out_path.with_name(f"{out_path.stem}.match.json"), out_path.with_name("match.json")):
         atomic_write_json(path, doc)
     match_figure(doc, out_path.with_name(f"{out_path.stem}.match.png"))

@@ -118,4 +118,6 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
         for f in fields(CameraOptions):      # effects left off keep the fingerprints of earlier renders
             if d.get(f.name) == f.default:
                 d.pop(f.name)
+        if not d["flight"].get("climb_to_clear"):    # likewise a flight that never climbs over rooftops
+            d["flight"].pop("climb_to_clear", None)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

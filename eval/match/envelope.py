@@ -20,6 +20,36 @@ def percentiles(values) -> list[float] | None:
     return [float(x) for x in np.percentile(v, PERCENTILES)] if v.size else None
 
 
+POSITION_BINS = (8, 8)     # rows x columns of the image-position histogram of ground-truth pixels
+
+
+def position_bins(valid: np.ndarray, bins: tuple[int, int] = POSITION_BINS) -> np.ndarray:
+    """(H, W) bool -> (M,) flat bin index (row-major over bins) of each valid pixel's position in the image."""
+    v, u = np.nonzero(valid)
+    h, w = valid.shape
+    return (v * bins[0] // h) * bins[1] + (u * bins[1] // w)
+
+
+def position_histogram(bin_ids: np.ndarray, bins: tuple[int, int] = POSITION_BINS) -> list[float]:
+    """Share of the pixels in each image-position bin (row-major), summing to 1."""
+    counts = np.bincount(bin_ids, minlength=bins[0] * bins[1]).astype(np.float64)
+    return (counts / max(counts.sum(), 1.0)).tolist()
+
+
+def percentiles_at_positions(values: np.ndarray, bin_ids: np.ndarray, histogram) -> list[float] | None:
+    """[5, 50, 95] percentiles of values re-weighted so that each image-position bin carries the share `histogram`
+    gives it: the depth a dense depth map would show at the pixels where a sparse ground truth has its points
+    (structure from motion triangulates far, textured ground far more often than the near rows)."""
+    hist = np.asarray(histogram, dtype=np.float64)
+    counts = np.bincount(bin_ids, minlength=hist.size).astype(np.float64)
+    weights = np.where(counts[bin_ids] > 0, hist[bin_ids] / np.maximum(counts[bin_ids], 1.0), 0.0)
+    if values.size == 0 or weights.sum() <= 0:
+        return None
+    order = np.argsort(values)
+    cdf = np.cumsum(weights[order]) / weights.sum()
+    return [float(values[order][min(np.searchsorted(cdf, q / 100.0), values.size - 1)]) for q in PERCENTILES]
+
+
 def pitch_deg(poses: np.ndarray) -> np.ndarray:
     """(N, 4, 4) camera-to-world -> (N,) degrees of the optical axis below the horizon."""
     forward = np.asarray(poses)[:, :3, 2]

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from eval.match.envelope import motion, percentiles, pitch_deg, pooled_percentiles, roll_deg
+from eval.match.envelope import (motion, percentiles, percentiles_at_positions, pitch_deg, pooled_percentiles,
+                                 position_bins, roll_deg)
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 
@@ -54,21 +55,26 @@ def fly_task(task, frames_per_world: int) -> dict:
     traj = make_trajectory(cfg.trajectory, spec, intr, cfg.frames, cfg.seed, cfg.flight)
     small = intr.scaled(CAST_WIDTH, max(1, round(CAST_WIDTH * intr.height / intr.width)))
     mesh = spec.merged_mesh()
-    depths = []
+    depths, positions = [], []
     for i in evenly_spread(len(traj.poses), frames_per_world):
         d = cast_pixel_rays(mesh, small, traj.poses[i])[0]
-        depths.append(d[np.isfinite(d) & (d < cfg.max_depth)])
+        valid = np.isfinite(d) & (d < cfg.max_depth)
+        depths.append(d[valid])
+        positions.append(position_bins(valid))
     centres = traj.poses[:, :3, 3]
-    return {"depth": np.concatenate(depths), "pitch": pitch_deg(traj.poses), "roll": roll_deg(traj.poses),
+    return {"depth": np.concatenate(depths), "positions": np.concatenate(positions), "pitch": pitch_deg(traj.poses), "roll": roll_deg(traj.poses),
             "height": height_above(ground_mesh(spec), centres),
             "motion": motion(centres, np.asarray(traj.timestamps, float), np.zeros(len(centres), int)),
             "hfov": intr.hfov_deg, "aspect": intr.width / intr.height, "max_depth": cfg.max_depth,
             "size": (intr.width, intr.height)}
 
 
-def measure_plan(plan_path: str | Path, worlds: int = 12, frames_per_world: int = 4, log=print) -> dict:
+def measure_plan(plan_path: str | Path, worlds: int = 12, frames_per_world: int = 4, log=print,
+                 gt_positions: list[float] | None = None) -> dict:
     """The "synthetic" block of match.json: the envelope of up to `worlds` of the plan's worlds (evenly spread over
-    its groups), with the number of sampled flights the plan could not fly and the first reason."""
+    its groups), with the number of sampled flights the plan could not fly and the first reason. With the
+    target's gt_position_histogram, also the depth percentiles at the image positions where the target's sparse
+    ground truth lies (``depth_at_target_gt_m``), the figure to compare with the target's ``depth_m``."""
     from scenegen.dataset.plan import load_plan
     from scenegen.dataset.tasks import plan_tasks
 
@@ -90,7 +96,10 @@ def measure_plan(plan_path: str | Path, worlds: int = 12, frames_per_world: int 
             "failed": failed, "frames_per_world": frames_per_world,
             "hfov_deg": float(np.median([f["hfov"] for f in flown])), "aspect": flown[0]["aspect"],
             "width": flown[0]["size"][0], "height": flown[0]["size"][1],
-            "depth_m": percentiles(depth), "depth_p99_m": float(np.percentile(depth, 99)) if depth.size else None,
+            "depth_m": percentiles(depth),
+            **({"depth_at_target_gt_m": percentiles_at_positions(depth, cat("positions"), gt_positions)}
+               if gt_positions else {}),
+            "depth_p99_m": float(np.percentile(depth, 99)) if depth.size else None,
             "depth_max_m": flown[0]["max_depth"], "height_m": percentiles(cat("height")),
             "pitch_deg": percentiles(cat("pitch")), "roll_deg": percentiles(cat("roll")),
             **pooled_percentiles([f["motion"] for f in flown])}

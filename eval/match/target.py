@@ -16,7 +16,7 @@ import numpy as np
 
 from eval.gt_real import STATS_FILE, frame_gps
 from eval.match.envelope import (back_project, ground_below, motion, percentiles, pitch_deg, pooled_percentiles,
-                                 roll_deg)
+                                 position_bins, position_histogram, roll_deg)
 from render.sequence import Sequence, read_sequence
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
@@ -102,7 +102,7 @@ def _frame_arrays(seq: Sequence, rng: np.random.Generator) -> dict:
     frames = [(i, f) for i, f in enumerate(seq.frames) if f.camera_to_world is not None]
     poses = np.stack([f.camera_to_world for _, f in frames]) if frames else np.zeros((0, 4, 4))
     times = [f.timestamp for _, f in frames]
-    depths, points = [], []
+    depths, points, positions = [], [], []
     K = seq.intrinsics.K
     max_depth = seq.max_depth or np.inf
     for i, f in frames:
@@ -111,10 +111,12 @@ def _frame_arrays(seq: Sequence, rng: np.random.Generator) -> dict:
         d, m = seq.depth(i), seq.mask(i)
         valid = m & np.isfinite(d) & (d > 0) & (d < max_depth)
         depths.append(d[valid])
+        positions.append(position_bins(valid))
         points.append(back_project(d, valid, K, f.camera_to_world, rng=rng))
     return {"poses": poses, "times": np.array(times, float) if times and None not in times else None,
             "segments": np.array([f.segment for _, f in frames]),
             "depth": np.concatenate(depths) if depths else np.zeros(0),
+            "positions": np.concatenate(positions) if positions else np.zeros(0, int),
             "points": np.concatenate(points) if points else np.zeros((0, 3))}
 
 
@@ -146,6 +148,13 @@ def measure_target(folders: list[str | Path], log=print) -> dict:
         heights = np.concatenate([a["poses"][:, 2, 3] - ground_below(a["poses"][:, :3, 3], p)
                                   for a, p in zip(arrays, points)])
         depth = np.concatenate([a["depth"] for a in arrays])
+        out["gt_position_histogram"] = position_histogram(np.concatenate([a["positions"] for a in arrays]))
+        if len(arrays) > 1:     # several targets: the plan's ranges must cover each one's 5th-95th percentiles
+            each = [(percentiles(pitch_deg(a["poses"])), percentiles(a["poses"][:, 2, 3] - ground_below(
+                a["poses"][:, :3, 3], a["points"]))) for a in arrays]
+            out["envelope_union"] = {
+                "pitch_deg": [min(p[0] for p, _ in each), max(p[2] for p, _ in each)],
+                "height_m": [min(h[0] for _, h in each), max(h[2] for _, h in each)]}
         out.update(pitch_deg=percentiles(pitch_deg(poses)), roll_deg=percentiles(roll_deg(poses)),
                    height_m=percentiles(heights), depth_m=percentiles(depth),
                    depth_p99_m=float(np.percentile(depth, 99)) if depth.size else None,

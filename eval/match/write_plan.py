@@ -3,7 +3,8 @@ maximum depth) and [flight] envelopes (height above ground, pitch, speed) follow
 seeds and split come from a base plan (--base) or from the defaults below (every scene kind with every
 trajectory kind, as plans/domain_gap.toml).
 
-How envelopes become flight settings (scenegen/trajectories/config.py): forward flights and flyovers fly a fixed
+Speeds follow the target only where its frames are video (at most VIDEO_INTERVAL_S apart); a photo survey keeps
+the base plan's speeds. How envelopes become flight settings (scenegen/trajectories/config.py): forward flights and flyovers fly a fixed
 pitch drawn from the target's 5th-95th percentile range at an altitude drawn from its height range; an orbit looks
 at a point near the point of interest, so its pitch is atan(altitude / distance): the radius and the aim offset
 are chosen so that the distances span what the pitch range needs at the median height.
@@ -25,6 +26,9 @@ MULTIPLE = 32                       # the network's input sides are multiples of
 MAX_ORBIT_RADIUS_M = 140.0          # worlds are 600 m across and orbits keep 40 m from the edge
 MAX_LOOK_OFFSET_M = 120.0
 SPEED_RANGE_MPS = (2.0, 20.0)
+# Speeds are matched only for video-like targets: a photo survey's frames lie seconds apart, and its speed says
+# nothing about the spacing of a 10 fps synthetic flight's frames (the trainer picks the frame offset itself).
+VIDEO_INTERVAL_S = 0.5
 
 
 def training_size(aspect: float, max_pixels: int) -> str:
@@ -66,12 +70,17 @@ def flight_envelope(target: dict) -> dict:
     flight = {}
     if target.get("height_m") and target.get("pitch_deg"):
         h5, h50, h95 = target["height_m"]
-        p5, _, p95 = (min(max(p, 1.0), 90.0) for p in target["pitch_deg"])
+        p5, _, p95 = target["pitch_deg"]
+        union = target.get("envelope_union")       # several targets: cover every one's range
+        if union:
+            (h5, h95), (p5, p95) = union["height_m"], union["pitch_deg"]
+        p5, p95 = (min(max(p, 1.0), 90.0) for p in (p5, p95))
         heights = _rounded([max(h5, 5.0), max(h95, h5 + 1.0)])
         pitches = _rounded([p5, max(p95, p5)])
         flight.update(forward_altitude_m=heights, forward_pitch_deg=pitches, flyover_altitude_m=heights,
                       flyover_pitch_deg=pitches, orbit_altitude_m=heights,
-                      flyover_altitude_variation_m=[0.0, round(min(8.0, (h95 - h5) / 4.0), 1)])
+                      flyover_altitude_variation_m=[0.0, round(min(8.0, (h95 - h5) / 4.0), 1)],
+                      climb_to_clear=True)       # over rooftops taller than the target's heights allow
         near = h50 / math.tan(math.radians(max(p95, 1.0)))          # the steepest views
         far = h50 / math.tan(math.radians(max(p5, 1.0)))            # the shallowest
         radius = _rounded([min(max(near, 10.0), MAX_ORBIT_RADIUS_M),
@@ -79,7 +88,8 @@ def flight_envelope(target: dict) -> dict:
         radius[1] = max(radius[1], radius[0])
         flight.update(orbit_radius_m=radius,
                       orbit_look_offset_m=[0.0, round(min(max(far - radius[1], 0.0), MAX_LOOK_OFFSET_M), 1)])
-    if target.get("speed_mps"):
+    interval = (target.get("frame_interval_s") or [None, None, None])[1]
+    if target.get("speed_mps") and interval is not None and interval <= VIDEO_INTERVAL_S:
         s5, _, s95 = (min(max(s, SPEED_RANGE_MPS[0]), SPEED_RANGE_MPS[1]) for s in target["speed_mps"])
         speeds = _rounded([s5, max(s95, s5)])
         flight.update(forward_speed_mps=speeds, flyover_speed_mps=speeds, orbit_speed_mps=speeds)

@@ -14,14 +14,19 @@ def surface_under(spec: SceneSpec, xy: np.ndarray, radius_m: float) -> np.ndarra
 
 
 def choose_altitude(rng: np.random.Generator, spec: SceneSpec, xy: np.ndarray, base_z: np.ndarray,
-                    altitude_range: list[float], clearance_m: float, radius_m: float, what: str) -> float:
+                    altitude_range: list[float], clearance_m: float, radius_m: float, what: str,
+                    climb: bool = False) -> float:
     """Draw an altitude offset a in altitude_range such that base_z + a clears the surface along xy.
 
     xy: (N, 2) the path's horizontal samples (frames and shutter instants); base_z: (N,) the path's
-    height before the offset. Raises UserError when even the top of the range is too low.
+    height before the offset. When even the top of the range is too low: with climb, the lowest offset that
+    clears (the drone climbs over the rooftops); else a UserError.
     """
     lo, hi = altitude_range
     needed = float(np.max(surface_under(spec, xy, radius_m) + clearance_m - base_z))
+    if needed > hi and climb:
+        rng.uniform(lo, hi)            # the draw is made either way: the seed's later draws do not shift
+        return needed
     if needed > hi:
         raise UserError(
             f"the {what} cannot keep {clearance_m:g} m clearance: its altitude range tops out at {hi:g} m but "

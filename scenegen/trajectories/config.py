@@ -24,6 +24,8 @@ class FlightConfig:
     clearance_radius_m: float = 3.0
     margin_m: float = 40.0              # keep the camera this far inside the world's edge
     jitter_deg: float = 0.4             # gimbal jitter amplitude (smooth, per axis)
+    climb_to_clear: bool = False        # a flight whose altitude range is too low for the rooftops or hills under
+                                        # it climbs to the lowest altitude that clears them instead of failing
     # orbit: circle or ellipse around the point of interest, camera looking at it
     orbit_altitude_m: list[float] = _range(20.0, 50.0)
     orbit_radius_m: list[float] = _range(30.0, 70.0)

@@ -57,7 +57,7 @@ def plan_orbit(rng: np.random.Generator, spec: SceneSpec, cfg: FlightConfig, tim
         raise UserError(f"an orbit of radius {radius:.0f} m does not fit inside the {spec.kind} world "
                         f"(keeping {cfg.margin_m:g} m from its edge); lower flight.orbit_radius_m")
     altitude = choose_altitude(rng, spec, samples, np.full(len(samples), poi[2]), cfg.orbit_altitude_m,
-                               cfg.clearance_m, cfg.clearance_radius_m, "orbit")
+                               cfg.clearance_m, cfg.clearance_radius_m, "orbit", cfg.climb_to_clear)
 
     def position(t):
         p = xy(t)
@@ -87,7 +87,7 @@ def _plan_along(rng, spec, cfg: FlightConfig, times, polyline, speed_range, alti
     if not inside_extent(spec, samples, cfg.margin_m):
         raise UserError(f"the {what} path leaves the {spec.kind} world; use fewer frames or a lower speed")
     altitude = choose_altitude(rng, spec, samples, base(times), altitude_range, cfg.clearance_m,
-                               cfg.clearance_radius_m, what)
+                               cfg.clearance_radius_m, what, cfg.climb_to_clear)
     # Heading: the path tangent, lightly smoothed on a fine time grid so that yaw is continuous.
     fine_t = np.arange(0.0, times.max() + 0.05, 0.02)
     fine_yaw = unwrap_smooth(yaw_of(curve.tangent(distance(fine_t))), sigma=5.0)
