@@ -7,6 +7,7 @@ from pathlib import Path
 
 PANELS = (("depth_m", "depth (m)", True), ("height_m", "height above ground (m)", False),
           ("pitch_deg", "pitch below horizon (deg)", False))
+ROWS = (("target", "target", "tab:green"), ("synthetic", "plan", "tab:blue"))
 
 
 def match_figure(doc: dict, path: str | Path) -> Path:
@@ -14,18 +15,28 @@ def match_figure(doc: dict, path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(11, 3.2))
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(11, 3.4))
     for ax, (key, label, log) in zip(axes, PANELS):
-        for row, (side, colour) in enumerate((("target", "tab:green"), ("synthetic", "tab:blue"))):
-            p = doc.get(side, {}).get(key)
+        rows = [(side, name, colour, key) for side, name, colour in ROWS]
+        if key == "depth_m" and doc.get("synthetic", {}).get("depth_at_target_gt_m"):
+            rows.append(("synthetic", "plan at the\ntarget's GT pixels", "tab:purple", "depth_at_target_gt_m"))
+        for row, (side, _, colour, k) in enumerate(rows):
+            y = len(rows) - 1 - row
+            p = doc.get(side, {}).get(k)
             if not p:
-                ax.text(0.5, 1 - row, "not measured", ha="center", va="center", transform=ax.get_yaxis_transform())
+                ax.text(0.5, y, "not measured", ha="center", va="center", transform=ax.get_yaxis_transform())
                 continue
-            ax.plot([p[0], p[2]], [1 - row, 1 - row], color=colour, lw=6, alpha=0.5, solid_capstyle="butt")
-            ax.plot([p[1]], [1 - row], "o", color=colour, ms=8)
-        ax.set(yticks=[0, 1], yticklabels=["plan", "target"], ylim=(-0.6, 1.6), xlabel=label)
+            ax.plot([p[0], p[2]], [y, y], color=colour, lw=6, alpha=0.5, solid_capstyle="butt")
+            ax.plot([p[1]], [y], "o", color=colour, ms=8)
+        ax.set(yticks=list(range(len(rows))), yticklabels=[r[1] for r in rows][::-1], ylim=(-0.6, len(rows) - 0.4),
+               xlabel=label)
         if log:
             ax.set_xscale("log")
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(axis="x", alpha=0.3)
     fig.suptitle("5th - 50th - 95th percentile: the target photos against the plan's own flights (ray cast)", fontsize=9)
     fig.tight_layout()
