@@ -3,6 +3,7 @@ sub-sequence folders (the frames of some folds, files copied as they are, camera
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -30,20 +31,25 @@ def assign_folds(seq: Sequence, k: int) -> list[int]:
     return folds
 
 
-def write_subset(seq: Sequence, positions: list[int], out: str | Path, note: dict) -> Path:
+def write_subset(seq: Sequence, positions: list[int], out: str | Path, note: dict, ground_truth: bool = True) -> Path:
     """A sequence folder at out with the frames at `positions` of seq (their files copied unchanged, their
-    indices, poses, timestamps and segments kept, so the gaps between them are cuts). Idempotent."""
+    indices, poses, timestamps and segments kept, so the gaps between them are cuts). ground_truth=False leaves
+    out the depth, masks and poses (the photos alone, for a reconstruction of the subset's own). Idempotent."""
     out = Path(out)
     if (out / FOLD_MARKER).is_file():
         return out
     records = [seq.frames[p] for p in positions]
+    if not ground_truth:
+        records = [dataclasses.replace(r, depth=None, mask=None, camera_to_world=None,
+                                       extra={k: v for k, v in r.extra.items() if k != "sfm_registered"})
+                   for r in records]
     for rec in records:
         for rel in (rec.rgb, rec.depth, rec.mask):
             if rel is not None:
                 (out / rel).parent.mkdir(parents=True, exist_ok=True)
                 shutil.copyfile(seq.folder / rel, out / rel)
     atomic_write_json(out / "meta.json", {**seq.meta, "subset_of": str(seq.folder), **note})
-    atomic_write_json(out / "cameras.json", cameras_json(seq.intrinsics, records, seq.max_depth))
+    atomic_write_json(out / "cameras.json", cameras_json(seq.intrinsics, records, seq.max_depth if ground_truth else None))
     atomic_write_json(out / "transforms.json", transforms_json(seq.intrinsics, records))
     (out / FOLD_MARKER).touch()
     return out

@@ -124,6 +124,25 @@ def ensure_datasets(plan: Plan, names: list[str], log=print) -> dict[str, Path]:
     return out
 
 
+def sfm_fold_folder(entry: SequenceEntry, seq, k: int, log=print) -> Path:
+    """The training folds of fold k as photos alone, reconstructed by `scenegen gt-real` on their own (cached): the
+    SfM that may supervise a model tested on fold k, which none of fold k's photos enter."""
+    from eval.folds import assign_folds, write_subset
+    from eval.gt_real import STATS_FILE, GtRealOptions, compute_real_ground_truth
+
+    folds = assign_folds(seq, entry.folds)
+    root = entry.path.parent / f"{entry.path.name}-folds" / f"fold-{k}" / "train-sfm"
+    outside = [p for p, f in enumerate(folds) if f != k]
+    folder = write_subset(seq, outside, root, {"fold": k, "folds": entry.folds, "role": "train (own SfM)"},
+                          ground_truth=False)
+    if not (folder / STATS_FILE).is_file():
+        matching = (entry.make or {}).get("matching") or ("exhaustive" if len(outside) <= 30 else "sequential")
+        stats = compute_real_ground_truth(folder, GtRealOptions(matching=matching), log=lambda m: None)
+        log(f"gt-real {entry.name} fold {k} (training photos only): {stats['registered_frames']}/{stats['frames']} "
+            f"frames registered")
+    return folder
+
+
 def fold_folders(entry: SequenceEntry, seq) -> list[tuple[Path, Path]]:
     """(train folder, test folder) of every fold of a folded real sequence, made from its frames once."""
     from eval.folds import assign_folds, write_subset

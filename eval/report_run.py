@@ -19,7 +19,7 @@ from pathlib import Path
 
 from eval.headline import headline_numbers
 from eval.plan import Experiment, Plan, plan_references, split_reference
-from eval.plan_data import check_sequences, ensure_datasets, ensure_sequences, fold_folders
+from eval.plan_data import check_sequences, ensure_datasets, ensure_sequences, fold_folders, sfm_fold_folder
 from eval.report.camera_section import camera_section
 from eval.report.data_section import data_section
 from eval.report.features import feature_section
@@ -29,6 +29,12 @@ from eval.report.qualitative import qualitative_section
 from eval.report.realism_block import realism_section
 from eval.report.sgbm_section import sgbm_section
 from render.sequence import Sequence, read_sequence
+
+
+def flag_text(key: str, value) -> str:
+    """A TrainConfig setting as the `scenegen train` flag that sets it (for the report's list of commands)."""
+    flag = "--" + key.replace("_", "-")
+    return f"{flag} {' '.join(map(str, value))}" if isinstance(value, list) else f"{flag}={value}"
 
 
 def run_training(cfg) -> Path:
@@ -83,13 +89,18 @@ class PlanRunner:
         name, _ = split_reference(ref)
         return name in self.plan.sequences and self.plan.sequences[name].kind == "real"
 
-    def train_folders(self, names: list[str], i: int) -> list[str]:
+    def train_folders(self, names: list[str], i: int, own_sfm: bool = False) -> list[str]:
         """Training folders of seed index i: a dataset as its folder (the trainer takes its train and val split),
-        a folded sequence as its training folds, any other sequence as its folder."""
+        a folded sequence as its training folds (own_sfm: as photos reconstructed on their own, so that no photo of
+        the test fold enters the SfM that supervises), any other sequence as its folder."""
         out = []
         for name in names:
             if name in self.datasets:
                 out.append(str(self.datasets[name]))
+            elif name in self.folds and own_sfm:
+                k = i % len(self.folds[name])
+                entry = self.plan.sequences[name]
+                out.append(str(sfm_fold_folder(entry, self.sequence(self.paths[name]), k, self.log)))
             elif name in self.folds:
                 out.append(str(self.folds[name][i % len(self.folds[name])][0]))
             else:
@@ -133,7 +144,7 @@ class PlanRunner:
         cmd = ["scenegen", "train"] + (["--data", *cfg.data] if cfg.data else []) + (
             ["--real", *cfg.real] if cfg.real else []) + (["--mix", str(mix)] if mix is not None else []) + [
             "--out", cfg.out, "--seed", str(seed), "--supervision", supervision] + [
-            f"--{k.replace('_', '-')}={v}" for k, v in settings.items()] + (
+            flag_text(k, v) for k, v in settings.items()] + (
             ["--init", cfg.init] if cfg.init else []) + (["--resume"] if cfg.resume else [])
         self.commands.append(" ".join(cmd))
         self.log("training: " + " ".join(cmd))
@@ -152,8 +163,9 @@ class PlanRunner:
         b = self.plan.budget
         steps, epochs = (b.finetune_steps * b.finetune_epochs, b.finetune_epochs) if init else (b.max_steps, b.epochs)
         seed = self.plan.seeds[i]
+        own_sfm = "sfm" in exp.train.get("real_supervision", [])
         return self._train_config(self.plan.run_dir(name, seed), self.train_folders(exp.data, i),
-                                  self.train_folders(exp.real, i), exp.mix, init, steps, epochs, seed,
+                                  self.train_folders(exp.real, i, own_sfm), exp.mix, init, steps, epochs, seed,
                                   exp.supervision, exp.train)
 
     def checkpoint(self, name: str, i: int = 0) -> Path:
