@@ -39,28 +39,42 @@ def _records(run, kind):
     return [r for r in map(json.loads, (run / "metrics.jsonl").read_text().splitlines()) if r["kind"] == kind]
 
 
-def _delta(checkpoint, sequence) -> tuple[float, float]:
-    """Median-scaled delta<1.25 of the checkpoint and of a constant depth, mean over the sequence's frames."""
+def _shift_aligned(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """pred's disparity aligned to gt's by least-squares scale and shift over the valid pixels (how a model trained
+    with the scale-and-shift-invariant loss is read), as depth."""
+    p, g = 1.0 / pred[mask], 1.0 / gt[mask]
+    s, t = np.linalg.lstsq(np.stack([p, np.ones_like(p)], axis=1), g, rcond=None)[0]
+    return 1.0 / np.maximum(s / pred + t, 1e-6)
+
+
+def _delta(checkpoint, sequence, shift: bool = False) -> tuple[float, float]:
+    """Median-scaled delta<1.25 of the checkpoint (shift: after scale-and-shift alignment of its disparity) and of a
+    constant depth, mean over the sequence's frames."""
     from train.inference import load_predictor
 
     seq, predictor = read_sequence(sequence), load_predictor(checkpoint)
     net, const = [], []
     for i in range(len(seq)):
         gt, mask = seq.depth(i), seq.mask(i)
-        net.append(image_metrics(predictor.predict(seq.rgb(i)), gt, mask)["delta_1.25"])
+        pred = predictor.predict(seq.rgb(i))
+        if shift:
+            pred = _shift_aligned(pred, gt, mask & (gt < 100.0))
+        net.append(image_metrics(pred, gt, mask)["delta_1.25"])
         const.append(image_metrics(np.ones_like(gt), gt, mask)["delta_1.25"])
     return float(np.mean(net)), float(np.mean(const))
 
 
-@pytest.mark.parametrize("mode", ["depth", "depth+pose"])
-def test_supervised_model_beats_a_constant_on_an_unseen_world(worlds, tmp_path, mode):
+@pytest.mark.parametrize("mode, depth_loss", [("depth", "silog"), ("depth+pose", "silog"), ("depth", "ssi")])
+def test_supervised_model_beats_a_constant_on_an_unseen_world(worlds, tmp_path, mode, depth_loss):
     from train.trainer import train
 
-    run = train(_cfg(worlds, tmp_path / mode, supervision=mode, max_steps=60), log=lambda s: None)
+    run = train(_cfg(worlds, tmp_path / mode, supervision=mode, max_steps=60, depth_loss=depth_loss),
+                log=lambda s: None)
     losses = _records(run, "train")
     first, last = np.mean([r["depth"] for r in losses[:5]]), np.mean([r["depth"] for r in losses[-5:]])
-    assert last < 0.6 * first, (first, last)
-    net, const = _delta(run / "last.pt", worlds["test"])
+    # The SSI loss has a floor of its own (gradient matching of a 96x64 output at 4 scales) and falls less far.
+    assert last < (0.8 if depth_loss == "ssi" else 0.6) * first, (first, last)
+    net, const = _delta(run / "last.pt", worlds["test"], shift=depth_loss == "ssi")
     assert net > const + 0.1, (net, const)
     if mode == "depth+pose":
         assert np.mean([r["pose"] for r in losses[-5:]]) < np.mean([r["pose"] for r in losses[:5]])

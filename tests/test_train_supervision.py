@@ -14,7 +14,7 @@ from train.analytic_scene import lateral_poses, render_frame  # noqa: E402
 from train.augment import augment_depth, augment_triplets, flip_relative_poses  # noqa: E402
 from train.losses import photometric_error  # noqa: E402
 from train.networks import DepthPoseModel, sigmoid_to_depth  # noqa: E402
-from train.supervision import log_depth_loss, pose_loss  # noqa: E402
+from train.supervision import log_depth_loss, pose_loss, ssi_loss  # noqa: E402
 from train.triplets import choose_frame_offset, median_parallax_px  # noqa: E402
 from train.warp import pose_vector_to_matrix, relative_pose, warp_to_reference  # noqa: E402
 
@@ -36,6 +36,26 @@ def test_scale_invariant_log_loss_ignores_a_global_scale_and_metric_one_does_not
     assert float(log_depth_loss(wild, gt, valid, 0.85)) == pytest.approx(0.0, abs=1e-6)
     nothing = torch.zeros_like(valid)
     assert float(log_depth_loss(noisy, gt, nothing, 1.0)) == 0.0
+
+
+def test_ssi_loss_ignores_scale_and_shift_of_disparity_and_not_structure():
+    gen = torch.Generator().manual_seed(3)
+    gt = 30 + 300 * torch.rand(2, 1, 16, 24, generator=gen)
+    valid = torch.rand(2, 1, 16, 24, generator=gen) > 0.3
+    assert float(ssi_loss(gt, gt, valid)) == pytest.approx(0.0, abs=1e-5)
+    shifted = 1.0 / (3.0 / gt + 0.002)                    # disparity scaled and shifted: the same structure
+    assert float(ssi_loss(shifted, gt, valid)) == pytest.approx(0.0, abs=1e-4)
+    assert float(ssi_loss(10 * gt, 10 * gt, valid)) == pytest.approx(0.0, abs=1e-5)
+    noisy = gt * torch.exp(0.2 * torch.randn(gt.shape, generator=gen))
+    worse = gt * torch.exp(0.4 * torch.randn(gt.shape, generator=gen))
+    assert 0.01 < float(ssi_loss(noisy, gt, valid)) < float(ssi_loss(worse, gt, valid))
+    # only valid pixels count; an image without any is left out
+    wild = torch.where(valid, gt, torch.full_like(gt, 1e-3))
+    assert float(ssi_loss(wild, gt, valid)) == pytest.approx(0.0, abs=1e-4)
+    assert float(ssi_loss(noisy, gt, torch.zeros_like(valid))) == 0.0
+    depth = noisy.clone().requires_grad_(True)
+    ssi_loss(depth, gt, valid).backward()
+    assert depth.grad is not None and float(depth.grad.abs().sum()) > 0
 
 
 def test_pose_loss_is_zero_for_the_truth_and_grows_with_the_error():

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from scenegen.errors import UserError
 from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
-from train.supervision import SUPERVISION_MODES
+from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
 REAL_SIGNALS = ("photometric", "sfm")
@@ -58,6 +58,8 @@ class TrainConfig:
     # structure-from-motion reconstruction (`scenegen gt-real`): its sparse depth in the depth loss and, with
     # --supervision depth+pose, its GPS-scaled poses in their warps, as synthetic triplets have exact ones.
     real_supervision: list[str] = field(default_factory=lambda: ["photometric"])
+    depth_loss: str = "silog"         # silog: Eigen's scale-invariant log loss; ssi: MiDaS's scale-and-shift-invariant
+                                      # loss on disparity with gradient matching (train/supervision.py)
     pose_weight: float = 0.05         # the pose loss is metres + 50 x radians (train/supervision.py)
     depth_output: str = "auto"        # disparity (the paper's), log, or auto: disparity for none, log otherwise
     min_depth: float = 0.0            # 0: the output's default (disparity 0.1 m, log 1 m)
@@ -107,6 +109,8 @@ HELP_TEXTS = {
     "supervision": "none (the paper's self-supervised objective), depth (+ scale-invariant log loss on the exact "
                    "depth of synthetic frames) or depth+pose (+ metric depth loss, known poses, pose loss)",
     "depth_weight": "weight of the depth loss beside the photometric term",
+    "depth_loss": "silog (Eigen's scale-invariant log loss, the default) or ssi (MiDaS's scale-and-shift-invariant "
+                  "loss on disparity with multi-scale gradient matching; not with --supervision depth+pose)",
     "real_supervision": "what real triplets learn from, one or more of: photometric (the paper's objective, always "
                         "on), sfm (their own `scenegen gt-real` reconstruction: sparse depth in the depth loss, and "
                         "its GPS-scaled poses in the warps with --supervision depth+pose)",
@@ -198,6 +202,11 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError(f"--depth-output {cfg.depth_output} is not one of auto, {', '.join(DEPTH_OUTPUTS)}")
     if cfg.pose_input not in ("auto",) + POSE_INPUTS:
         raise UserError(f"--pose-input {cfg.pose_input} is not one of auto, {', '.join(POSE_INPUTS)}")
+    if cfg.depth_loss not in DEPTH_LOSSES:
+        raise UserError(f"--depth-loss {cfg.depth_loss} is not one of {', '.join(DEPTH_LOSSES)}")
+    if cfg.depth_loss == "ssi" and cfg.supervision == "depth+pose":
+        raise UserError("--depth-loss ssi is blind to scale and shift, but --supervision depth+pose learns metric depth; "
+                        "use --depth-loss silog with it")
     unknown = sorted(set(cfg.real_supervision) - set(REAL_SIGNALS))
     if unknown or not cfg.real_supervision:
         raise UserError(f"--real-supervision {' '.join(unknown or ['(none)'])} is not one of {', '.join(REAL_SIGNALS)}")

@@ -12,7 +12,7 @@ import torch.nn.functional as F
 from train.augment import augment_depth, augment_triplets, flip_relative_poses
 from train.losses import masked_mean, min_reprojection, photometric_error, smoothness
 from train.networks import DepthPoseModel
-from train.supervision import METRIC_LAMBDA, SCALE_INVARIANT_LAMBDA, log_depth_loss, pose_loss
+from train.supervision import METRIC_LAMBDA, SCALE_INVARIANT_LAMBDA, log_depth_loss, pose_loss, ssi_loss
 from train.warp import relative_pose, warp_to_reference
 
 
@@ -24,6 +24,7 @@ class ObjectiveSettings:
     supervision: str = "none"           # none, depth, depth+pose (train.supervision.SUPERVISION_MODES)
     depth_weight: float = 1.0           # weight of the depth loss beside the photometric term (see TrainConfig)
     pose_weight: float = 0.05           # weight of the pose loss (depth+pose)
+    depth_loss: str = "silog"           # silog (Eigen's log loss) or ssi (MiDaS: scale and shift invariant)
 
 
 def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSettings, device,
@@ -63,8 +64,11 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
         gt_valid = gt_valid & known[:, None, None, None]
         lam = METRIC_LAMBDA if settings.supervision == "depth+pose" else SCALE_INVARIANT_LAMBDA
         S = len(outputs)
-        losses["depth"] = torch.stack([log_depth_loss(d, gt_depth, gt_valid, lam)
-                                       for d in depth.view(S, B, 1, H, W)]).mean()
+        if settings.depth_loss == "ssi":
+            per_scale = [ssi_loss(d, gt_depth, gt_valid) for d in depth.view(S, B, 1, H, W)]
+        else:
+            per_scale = [log_depth_loss(d, gt_depth, gt_valid, lam) for d in depth.view(S, B, 1, H, W)]
+        losses["depth"] = torch.stack(per_scale).mean()
         if settings.supervision == "depth+pose" and bool(known.any()):
             warp_poses = [torch.where(known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
             losses["pose"] = pose_loss(torch.cat([p[known] for p in poses]), torch.cat([g[known] for g in gt_poses]))

@@ -279,7 +279,8 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
 
     data, val_sequences, camera = build_data(cfg)
     settings = ObjectiveSettings(cfg.ssim_alpha, cfg.smoothness, bf16=cfg.precision == "bf16",
-                                 supervision=cfg.supervision, depth_weight=cfg.depth_weight, pose_weight=cfg.pose_weight)
+                                 supervision=cfg.supervision, depth_weight=cfg.depth_weight, pose_weight=cfg.pose_weight,
+                                 depth_loss=cfg.depth_loss)
     validator = Validator(data, val_sequences, cfg, settings, camera)
 
     model = initial_model(cfg, resume_record)
