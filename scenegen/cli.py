@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "import-real": ("train.import_real", "turn a folder of photos or a video into a sequence folder"),
     "train": ("train.cli_train", "train the self-supervised depth network"),
     "predict": ("train.cli_predict", "predict depth for a folder of images"),
+    "adapt": ("train.cli_adapt", "update a model on a stream of frames as they arrive (self-improvement)"),
     "export": ("train.cli_export", "export a checkpoint to ONNX"),
     "eval": ("eval.cli_eval", "evaluate a checkpoint against ground-truth depth"),
     "gt-real": ("eval.cli_gt_real", "structure from motion -> sparse depth ground truth for a real sequence"),
