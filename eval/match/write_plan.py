@@ -96,8 +96,10 @@ def flight_envelope(target: dict) -> dict:
     return flight
 
 
-def matched_plan(target: dict, base: dict | None = None, resolution: str = "", name: str = "") -> dict:
-    """The plan document (a TOML-ready dict) for the target, keeping base's groups, seeds, frames and split."""
+def matched_plan(target: dict, base: dict | None = None, resolution: str = "", name: str = "",
+                 camera_only: bool = False) -> dict:
+    """The plan document (a TOML-ready dict) for the target, keeping base's groups, seeds, frames and split
+    (camera_only: and its flights: only the camera and the depth range follow the target)."""
     base = dict(base or DEFAULT_PLAN)
     render = dict(base.get("render", {}))
     size = resolution or training_size(target["aspect"], _pixels(render.get("resolution", "192x96")))
@@ -112,7 +114,8 @@ def matched_plan(target: dict, base: dict | None = None, resolution: str = "", n
     plan = {k: v for k, v in base.items() if k not in ("render", "flight", "name")}
     plan = {"name": name or base.get("name", "matched"), **plan, "render": render}
     flight = dict(base.get("flight", {}))
-    flight.update(flight_envelope(target))
+    if not camera_only:
+        flight.update(flight_envelope(target))
     if flight:
         plan["flight"] = flight
     for group in plan.get("groups", []):    # a group's own envelope would undo the match
