@@ -20,17 +20,17 @@ def add_arguments(parser) -> None:
                         help="sequence folders from `scenegen import-real` (with `scenegen gt-real`'s poses and depth "
                              "where it ran), or rendered sequences")
     parser.add_argument("--out", required=True, metavar="PLAN.toml", help="the dataset plan to write")
-    parser.add_argument("--base", default="", metavar="PLAN", help="keep this plan's groups, seeds, frames, split "
-                                                                  "and render settings (default: every scene with every "
-                                                                  "trajectory, 160 worlds of 12 frames)")
+    parser.add_argument("--base", default="", metavar="PLAN",
+                        help="keep this plan's groups, seeds, frames, split and render settings (default: every scene "
+                             "with every trajectory, 160 worlds of 12 frames)")
     parser.add_argument("--sfm", action="store_true", help="run `scenegen gt-real` on real folders that have no "
                                                            "structure-from-motion poses yet")
     parser.add_argument("--resolution", default="", metavar="WxH", help="render and training size (default: the "
                                                                          "target's aspect within the base's pixels)")
     parser.add_argument("--name", default="", help="the plan's name (default: the file name)")
-    parser.add_argument("--camera-only", action="store_true", help="match the camera and the depth range only; the "
-                                                                   "base plan's flights stay (to measure what each part "
-                                                                   "of the match is worth)")
+    parser.add_argument("--camera-only", action="store_true",
+                        help="match the camera and the depth range only; the base plan's flights stay (to measure "
+                             "what each part of the match is worth)")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -71,7 +71,8 @@ def table(doc: dict) -> str:
     for key, label in KEYS:
         lines.append(f"{label:28s} {cell('target', key):>26s} {cell('synthetic', key):>26s}")
         if key == "depth_m" and doc.get("synthetic", {}).get("depth_at_target_gt_m"):
-            lines.append(f"{'  at the target GT pixels':28s} {'':>26s} {cell('synthetic', 'depth_at_target_gt_m'):>26s}")
+            at = cell("synthetic", "depth_at_target_gt_m")
+            lines.append(f"{'  at the target GT pixels':28s} {'':>26s} {at:>26s}")
     for key, label, fmt in (("hfov_deg", "horizontal field of view", "{:.1f} deg"), ("aspect", "aspect", "{:.3f}")):
         t, s = doc["target"].get(key), doc.get("synthetic", {}).get(key)
         lines.append(f"{label:28s} {fmt.format(t) if t else '-':>26s} {fmt.format(s) if s else '-':>26s}")

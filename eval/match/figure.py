@@ -38,7 +38,8 @@ def match_figure(doc: dict, path: str | Path) -> Path:
             ax.xaxis.set_major_formatter(ScalarFormatter())
             ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(axis="x", alpha=0.3)
-    fig.suptitle("5th - 50th - 95th percentile: the target photos against the plan's own flights (ray cast)", fontsize=9)
+    fig.suptitle("5th - 50th - 95th percentile: the target photos against the plan's own flights (ray cast)",
+                 fontsize=9)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

@@ -62,7 +62,8 @@ def fly_task(task, frames_per_world: int) -> dict:
         depths.append(d[valid])
         positions.append(position_bins(valid))
     centres = traj.poses[:, :3, 3]
-    return {"depth": np.concatenate(depths), "positions": np.concatenate(positions), "pitch": pitch_deg(traj.poses), "roll": roll_deg(traj.poses),
+    return {"depth": np.concatenate(depths), "positions": np.concatenate(positions),
+            "pitch": pitch_deg(traj.poses), "roll": roll_deg(traj.poses),
             "height": height_above(ground_mesh(spec), centres),
             "motion": motion(centres, np.asarray(traj.timestamps, float), np.zeros(len(centres), int)),
             "hfov": intr.hfov_deg, "aspect": intr.width / intr.height, "max_depth": cfg.max_depth,

@@ -30,10 +30,12 @@ def open_target(folder: str | Path) -> Sequence:
     """A sequence folder to measure, or a UserError that says how to make one."""
     folder = Path(folder)
     if not folder.is_dir():
-        raise UserError(f"{folder} does not exist; give a folder made by `scenegen import-real` (or a rendered sequence)")
+        raise UserError(f"{folder} does not exist; give a folder made by `scenegen import-real` (or a rendered "
+                        f"sequence)")
     if not (folder / "cameras.json").is_file():
         raise UserError(f"{folder} is not an imported sequence (it has no cameras.json); import the photos first: "
-                        f"`scenegen import-real {folder} --out data/real/NAME`, then `scenegen match-real data/real/NAME`")
+                        f"`scenegen import-real {folder} --out data/real/NAME`, then "
+                        f"`scenegen match-real data/real/NAME`")
     return read_sequence(folder)
 
 

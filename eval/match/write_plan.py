@@ -4,10 +4,11 @@ seeds and split come from a base plan (--base) or from the defaults below (every
 trajectory kind, as plans/domain_gap.toml).
 
 Speeds follow the target only where its frames are video (at most VIDEO_INTERVAL_S apart); a photo survey keeps
-the base plan's speeds. How envelopes become flight settings (scenegen/trajectories/config.py): forward flights and flyovers fly a fixed
-pitch drawn from the target's 5th-95th percentile range at an altitude drawn from its height range; an orbit looks
-at a point near the point of interest, so its pitch is atan(altitude / distance): the radius and the aim offset
-are chosen so that the distances span what the pitch range needs at the median height.
+the base plan's speeds. How envelopes become flight settings (scenegen/trajectories/config.py): forward flights
+and flyovers fly a fixed pitch drawn from the target's 5th-95th percentile range at an altitude drawn from its
+height range; an orbit looks at a point near the point of interest, so its pitch is atan(altitude / distance):
+the radius and the aim offset are chosen so that the distances span what the pitch range needs at the median
+height. Flights that the target's heights cannot carry over tall rooftops climb over them (climb_to_clear).
 """
 
 from __future__ import annotations
