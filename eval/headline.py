@@ -54,6 +54,10 @@ def headline_numbers(doc: dict, matrix_keys: dict) -> dict:
     if constant:
         out["best_margin_over_constant"] = models[best]["real"]["delta"] - constant["delta"]
         out["best_abs_rel_below_constant"] = (models[best]["real"]["abs_rel"] or 0) < (constant["abs_rel"] or 0)
+    # A model of another aspect sees part of each photo: its margin over the constant on exactly those pixels.
+    own = _cell(groups.get(real, {}).get("own_baselines", {}).get(best, {}).get("constant"))
+    if own:
+        out["best_margin_over_constant_same_pixels"] = models[best]["real"]["delta"] - own["delta"]
     real_only = matrix_keys.get("real_only")
     if real_only in models:
         out["best_margin_over_real_only"] = models[best]["real"]["delta"] - models[real_only]["real"]["delta"]
