@@ -87,6 +87,8 @@ def headline_blocks(doc: dict) -> list:
         if "best_margin_over_constant" in h:
             parts += [", ", Num("headline/best_margin_over_constant"), " above the constant depth (its abs_rel is ",
                       "below" if h["best_abs_rel_below_constant"] else "not below", " the constant's)"]
+        if "best_margin_over_constant_same_pixels" in h:
+            parts += [" (", Num("headline/best_margin_over_constant_same_pixels"), " on the pixels it saw)"]
         if "best_margin_over_real_only" in h:
             parts += [", ", Num("headline/best_margin_over_real_only"), " above the real-only model"]
         parts.append(".")
