@@ -144,3 +144,17 @@ def test_triplet_pose_input_gives_two_poses_from_one_head():
         disps, poses = model(torch.rand(2, 3, 3, 64, 96))
     assert len(disps) == 4 and len(poses) == 2 and poses[0].shape == (2, 4, 4)
     assert model.pose_head.net[0].in_channels == 3 * 512
+
+
+def test_supervision_max_depth_leaves_far_ground_truth_out(tmp_path):
+    from eval.raycast_scene import write_raycast_sequence
+    from train.datasets import choose_model_camera, open_source, read_training_sequence
+
+    seq = read_training_sequence(str(write_raycast_sequence(tmp_path / "w", 3, 4, 96, 64)))
+    camera = choose_model_camera([seq], 96, 64)
+    full = open_source(seq, camera, 1, 0.03, 0.0, False, supervised=True)
+    capped = open_source(seq, camera, 1, 0.03, 0.0, False, supervised=True, depth_cap=40.0)
+    depth, valid = full.depth_at(1)
+    near, near_valid = capped.depth_at(1)
+    assert (depth[valid] >= 40.0).any() and near[near_valid].max() < 40.0
+    assert np.array_equal(near_valid, valid & (depth < 40.0))

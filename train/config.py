@@ -58,6 +58,7 @@ class TrainConfig:
     # structure-from-motion reconstruction (`scenegen gt-real`): its sparse depth in the depth loss and, with
     # --supervision depth+pose, its GPS-scaled poses in their warps, as synthetic triplets have exact ones.
     real_supervision: list[str] = field(default_factory=lambda: ["photometric"])
+    supervision_max_depth: float = 0.0  # > 0: only depth nearer than this supervises (0: the sequences' own maximum)
     depth_loss: str = "silog"         # silog: Eigen's scale-invariant log loss; ssi: MiDaS's scale-and-shift-invariant
                                       # loss on disparity with gradient matching (train/supervision.py)
     pose_weight: float = 0.05         # the pose loss is metres + 50 x radians (train/supervision.py)
@@ -109,6 +110,8 @@ HELP_TEXTS = {
     "supervision": "none (the paper's self-supervised objective), depth (+ scale-invariant log loss on the exact "
                    "depth of synthetic frames) or depth+pose (+ metric depth loss, known poses, pose loss)",
     "depth_weight": "weight of the depth loss beside the photometric term",
+    "supervision_max_depth": "metres: only ground-truth depth nearer than this supervises (0 = each sequence's own "
+                             "maximum depth), e.g. to train as if the worlds had been rendered to 100 m",
     "depth_loss": "silog (Eigen's scale-invariant log loss, the default) or ssi (MiDaS's scale-and-shift-invariant "
                   "loss on disparity with multi-scale gradient matching; not with --supervision depth+pose)",
     "real_supervision": "what real triplets learn from, one or more of: photometric (the paper's objective, always "
@@ -176,6 +179,7 @@ def validate(cfg: TrainConfig) -> TrainConfig:
             ("--val-fraction", cfg.val_fraction, 0 <= cfg.val_fraction < 1, "at least 0 and below 1"),
             ("--min-depth", cfg.min_depth, cfg.min_depth >= 0, "0 or more metres"),
             ("--max-depth", cfg.max_depth, cfg.max_depth >= 0, "0 or more metres"),
+            ("--supervision-max-depth", cfg.supervision_max_depth, cfg.supervision_max_depth >= 0, "0 or more metres"),
             ("--num-scales", cfg.num_scales, 1 <= cfg.num_scales <= 4, "1, 2, 3 or 4"),
             ("--log-every", cfg.log_every, cfg.log_every >= 1, "at least 1"),
             ("--val-every", cfg.val_every, cfg.val_every >= 0, "0 or more"),

@@ -35,6 +35,7 @@ class SequenceSource:
     val_triplets: list[tuple[int, int, int]]
     is_real: bool
     supervised: bool = False        # its known depth and poses supervise (synthetic: exact; real: its own SfM)
+    depth_cap: float = 0.0          # > 0: depth at or beyond this many metres does not supervise
     _cache: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
@@ -59,11 +60,13 @@ class SequenceSource:
 
         Nearest-neighbour resampling (PIL's NEAREST takes the source pixel whose area holds the target pixel's
         centre), so every value is an exact depth of the surface seen near that pixel, never a blend across an
-        edge. Valid: the mask says surface, and the depth is finite, positive and below the maximum depth."""
+        edge. Valid: the mask says surface, and the depth is finite, positive and below the maximum depth (the
+        sequence's, or depth_cap where that is nearer)."""
         key = -1 - pos
         if key not in self._cache:
             depth, mask = self.sequence.depth(pos), self.sequence.mask(pos)
-            valid = mask & np.isfinite(depth) & (depth > 0) & (depth < (self.sequence.max_depth or np.inf))
+            limit = min(self.sequence.max_depth or np.inf, self.depth_cap or np.inf)
+            valid = mask & np.isfinite(depth) & (depth > 0) & (depth < limit)
             place = place_sparse_depth if self.is_real else place_depth
             depth, valid = place(depth, valid, self.placement)
             self._cache[key] = (np.where(valid, depth, 0.0).astype(np.float32), valid.astype(bool))
@@ -116,7 +119,7 @@ def choose_model_camera(sequences: list[Sequence], width: int, height: int, hfov
 
 
 def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_flow: float,
-                val_fraction: float, is_real: bool, supervised: bool = False) -> SequenceSource:
+                val_fraction: float, is_real: bool, supervised: bool = False, depth_cap: float = 0.0) -> SequenceSource:
     """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError."""
     folder = seq.folder
     poses = None if any(f.camera_to_world is None for f in seq.frames) else seq.poses()
@@ -136,7 +139,8 @@ def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_fl
     if is_real and supervised and not any(f.depth is not None and f.camera_to_world is not None for f in seq.frames):
         raise UserError(f"--real-supervision sfm: {folder} has no structure-from-motion depth and poses; run "
                         f"`scenegen gt-real {folder}` on it first")
-    return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real, supervised)
+    return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real, supervised,
+                          depth_cap)
 
 
 def open_folder(folder: str, width: int, height: int, frame_offset: int = 0, target_flow: float = 0.03,

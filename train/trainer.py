@@ -186,7 +186,8 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
                 raise UserError(f"--real-supervision sfm with --supervision depth+pose needs metric poses, but the "
                                 f"reconstruction of {q.folder} has no GPS scale; use --supervision depth")
     open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
-                                          supervised=sfm if real else cfg.supervision != "none")
+                                          supervised=sfm if real else cfg.supervision != "none",
+                                          depth_cap=cfg.supervision_max_depth)
     synthetic = [open_(q, False) for q in synthetic_seqs]
     real = [open_(q, True) for q in real_seqs]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
