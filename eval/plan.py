@@ -11,6 +11,7 @@ Layout (see experiments/domain_gap.toml for a complete example)::
                            folds = k (real: cross-validation by runs of frames, see below)
     [experiments.<name>]   data = [...] (synthetic sequences or datasets: their train split, and their val split
                            validates), real = [...], mix = r, init = "<experiment>" (fine-tuning),
+                           teacher = "<experiment>" (its checkpoint labels the real frames: --real-supervision pseudo),
                            supervision = "none" | "depth" | "depth+pose", train = {<TrainConfig field> = value}
     [matrix]               test = [...]; sim_only, real_only, mixes = [...], finetuned, synthetic_test, real_test
     [generalisation]       model, a, b (sequence names)
@@ -97,6 +98,11 @@ class Experiment:
     label: str = ""
     supervision: str = "none"
     train: dict = field(default_factory=dict)   # further TrainConfig settings
+    teacher: str = ""                  # an experiment whose checkpoint labels the real frames (pseudo-labels)
+
+    def depends_on(self) -> list[str]:
+        """The experiments that must be trained before this one (its --init and its teacher)."""
+        return [e for e in (self.init, self.teacher) if e]
 
 
 @dataclass
@@ -190,18 +196,18 @@ def _experiment(name: str, entry: dict, sequences: dict, datasets: dict) -> Expe
     from train.config import TrainConfig
     from train.supervision import SUPERVISION_MODES
 
-    unknown = set(entry) - {"data", "real", "mix", "init", "label", "supervision", "train"}
+    unknown = set(entry) - {"data", "real", "mix", "init", "teacher", "label", "supervision", "train"}
     if unknown:
         raise UserError(f"plan: experiment {name!r} has unknown keys {sorted(unknown)}")
     exp = Experiment(name, list(entry.get("data", [])), list(entry.get("real", [])), entry.get("mix"),
                      entry.get("init", ""), entry.get("label", name), entry.get("supervision", "none"),
-                     dict(entry.get("train", {})))
+                     dict(entry.get("train", {})), entry.get("teacher", ""))
     _require_names(f"experiment {name!r} data", exp.data, {**sequences, **datasets}, "sequence or dataset")
     _require_names(f"experiment {name!r} real", exp.real, sequences, "sequence")
     if exp.supervision not in SUPERVISION_MODES:
         raise UserError(f"plan: experiment {name!r} has supervision {exp.supervision!r}; choose one of "
                         f"{', '.join(SUPERVISION_MODES)}")
-    fixed = {"data", "real", "mix", "init", "out", "supervision", "seed", "resume", "val_data"}
+    fixed = {"data", "real", "mix", "init", "out", "supervision", "seed", "resume", "val_data", "teacher"}
     bad = sorted(set(exp.train) - (set(TrainConfig.__dataclass_fields__) - fixed))
     if bad:
         raise UserError(f"plan: experiment {name!r} train = {{...}} has keys {bad} that are not TrainConfig "
@@ -215,9 +221,10 @@ def _budget_experiments(budget: str, chosen: list[str], experiments: dict, raw: 
     _require_names(f"[budget.{budget}] experiments", chosen, experiments, "experiment")
     kept = {name: experiments[name] for name in chosen}
     for exp in kept.values():
-        if exp.init and exp.init not in kept:
-            raise UserError(f"plan: [budget.{budget}] experiments keeps {exp.name!r} but not {exp.init!r}, "
-                            f"which it is fine-tuned from; add {exp.init!r}")
+        for dep in exp.depends_on():
+            if dep not in kept:
+                raise UserError(f"plan: [budget.{budget}] experiments keeps {exp.name!r} but not {dep!r}, "
+                                f"which it is fine-tuned from or taught by; add {dep!r}")
     matrix, features, camera = raw.get("matrix", {}), raw.get("features", {}), raw.get("camera", {})
     if "models" in camera:
         camera["models"] = [m for m in camera["models"] if m in kept]
@@ -286,8 +293,12 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
         if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):  # names become folder names under runs/ and data_dir
             raise UserError(f"plan: the name {name!r} is not a plain folder name; use letters, digits, '_', '-', '.'")
     for exp in experiments.values():
-        if exp.init:
-            _require_names(f"experiment {exp.name!r} (init)", [exp.init], experiments, "experiment")
+        for key, dep in (("init", exp.init), ("teacher", exp.teacher)):
+            if dep:
+                _require_names(f"experiment {exp.name!r} ({key})", [dep], experiments, "experiment")
+        if exp.teacher and "pseudo" not in exp.train.get("real_supervision", []):
+            raise UserError(f"plan: experiment {exp.name!r} names a teacher but its train.real_supervision has no "
+                            f"\"pseudo\"; add it, or drop the teacher")
     if b.experiments:
         experiments = _budget_experiments(budget, b.experiments, experiments, raw)
     seeds = [int(s) for s in (b.seeds or raw.get("seeds") or [raw.get("seed", 0)])]

@@ -157,36 +157,37 @@ class PlanRunner:
 
     def _job(self, name: str, i: int):
         """The training job (TrainConfig or finished checkpoint) of experiment `name` for seed index i; its
-        --init must be trained already."""
+        --init and teacher must be trained already."""
         exp: Experiment = self.plan.experiments[name]
         init = self.checkpoints[(exp.init, i)] if exp.init else None
         b = self.plan.budget
         steps, epochs = (b.finetune_steps * b.finetune_epochs, b.finetune_epochs) if init else (b.max_steps, b.epochs)
         seed = self.plan.seeds[i]
         own_sfm = "sfm" in exp.train.get("real_supervision", [])
+        extra = {**exp.train, **({"teacher": str(self.checkpoints[(exp.teacher, i)])} if exp.teacher else {})}
         return self._train_config(self.plan.run_dir(name, seed), self.train_folders(exp.data, i),
                                   self.train_folders(exp.real, i, own_sfm), exp.mix, init, steps, epochs, seed,
-                                  exp.supervision, exp.train)
+                                  exp.supervision, extra)
 
     def checkpoint(self, name: str, i: int = 0) -> Path:
         key = (name, i)
         if key not in self.checkpoints:
             exp: Experiment = self.plan.experiments[name]
-            if exp.init:
-                self.checkpoint(exp.init, i)
+            for dep in exp.depends_on():
+                self.checkpoint(dep, i)
             job = self._job(name, i)
             self.checkpoints[key] = job if isinstance(job, Path) else run_training(job)
         return self.checkpoints[key]
 
     def train_all(self, workers: int = 1) -> None:
-        """Train every experiment for every seed. Runs whose --init is not trained yet wait for a later wave;
-        within a wave up to `workers` runs train at once, each in a process of its own with an equal share of
+        """Train every experiment for every seed. Runs whose --init or teacher is not trained yet wait for a later
+        wave; within a wave up to `workers` runs train at once, each in a process of its own with an equal share of
         the cores (a run's numbers do not depend on what else runs; its thread count may change them in the
         last digits)."""
         todo = [(n, i) for i in range(len(self.plan.seeds)) for n in self.plan.experiments]
         while todo:
-            ready = [k for k in todo if not self.plan.experiments[k[0]].init
-                     or (self.plan.experiments[k[0]].init, k[1]) in self.checkpoints]
+            ready = [k for k in todo if all((dep, k[1]) in self.checkpoints
+                                            for dep in self.plan.experiments[k[0]].depends_on())]
             if workers <= 1:
                 for key in ready:
                     self.checkpoint(*key)
@@ -245,7 +246,7 @@ def run_plan(plan: Plan, log=print, workers: int = 1) -> tuple[dict, dict]:
         "title": plan.title, "budget": plan.budget_name, "seeds": plan.seeds,
         "data": data, "matrix": scores["matrix"], "matrix_raw": scores["matrix_raw"], "baselines": scores["baselines"],
         "groups": scores["groups"], "gap": gap_numbers(r, scores["groups"]),
-        "experiments": {n: {"data": e.data, "real": e.real, "mix": e.mix, "init": e.init, "label": e.label,
+        "experiments": {n: {"data": e.data, "real": e.real, "mix": e.mix, "init": e.init, "teacher": e.teacher, "label": e.label,
                             "supervision": e.supervision, "train": e.train,
                             "checkpoints": [str(r.checkpoints[(n, i)]) for i in range(len(plan.seeds))]}
                         for n, e in plan.experiments.items()},

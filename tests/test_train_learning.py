@@ -178,3 +178,25 @@ def test_real_frames_learn_from_their_own_sfm(worlds, tmp_path):
     # photometric only: the same real frames carry no depth loss at all
     plain = train(_cfg(worlds, tmp_path / "photo", data=[], real=real, max_steps=2), log=lambda s: None)
     assert all(r["depth"] == 0.0 for r in _records(plain, "train"))
+
+
+def test_real_frames_learn_from_a_teachers_labels(worlds, tmp_path):
+    """--real-supervision pseudo: a teacher trained on synthetic worlds labels the real frames where it agrees with
+    itself under a mirror; a real-only student learns from the labels alone (its own depth loss falls) and beats a
+    constant on an unseen world."""
+    from train.pseudo_labels import PseudoLabeller
+    from train.trainer import train
+
+    teacher = train(_cfg(worlds, tmp_path / "teacher", supervision="depth", max_steps=60), log=lambda s: None)
+    real = [str(_as_sparse_real(w, tmp_path / f"real-{w.name}", seed=k)) for k, w in enumerate(worlds["train"])]
+    labels, reliable = PseudoLabeller(str(teacher / "last.pt")).label(read_sequence(real[0]).rgb(3),
+                                                                       read_sequence(real[0]).intrinsics)
+    assert 0.2 < reliable.mean() <= 1.0 and np.all(labels[reliable] > 0)
+    student = train(_cfg(worlds, tmp_path / "student", data=[], real=real, supervision="depth",
+                         real_supervision=["photometric", "pseudo"], teacher=str(teacher / "last.pt"), max_steps=40),
+                    log=lambda s: None)
+    losses = _records(student, "train")
+    first, last = np.mean([r["depth"] for r in losses[:5]]), np.mean([r["depth"] for r in losses[-5:]])
+    assert first > 0 and last < 0.8 * first, (first, last)
+    net, const = _delta(student / "last.pt", worlds["test"])
+    assert net > const + 0.1, (net, const)

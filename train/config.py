@@ -10,7 +10,7 @@ from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
 from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
-REAL_SIGNALS = ("photometric", "sfm")
+REAL_SIGNALS = ("photometric", "sfm", "pseudo")
 DATA_RESOLUTION = "data"  # --resolution data: the training frames' own size
 
 
@@ -58,6 +58,7 @@ class TrainConfig:
     # structure-from-motion reconstruction (`scenegen gt-real`): its sparse depth in the depth loss and, with
     # --supervision depth+pose, its GPS-scaled poses in their warps, as synthetic triplets have exact ones.
     real_supervision: list[str] = field(default_factory=lambda: ["photometric"])
+    teacher: str = ""                 # --real-supervision pseudo: the checkpoint whose predictions label real frames
     supervision_max_depth: float = 0.0  # > 0: only depth nearer than this supervises (0: the sequences' own maximum)
     depth_loss: str = "silog"         # silog: Eigen's scale-invariant log loss; ssi: MiDaS's scale-and-shift-invariant
                                       # loss on disparity with gradient matching (train/supervision.py)
@@ -116,7 +117,10 @@ HELP_TEXTS = {
                   "loss on disparity with multi-scale gradient matching; not with --supervision depth+pose)",
     "real_supervision": "what real triplets learn from, one or more of: photometric (the paper's objective, always "
                         "on), sfm (their own `scenegen gt-real` reconstruction: sparse depth in the depth loss, and "
-                        "its GPS-scaled poses in the warps with --supervision depth+pose)",
+                        "its GPS-scaled poses in the warps with --supervision depth+pose), pseudo (the depth --teacher "
+                        "predicts where it agrees with itself under a mirror)",
+    "teacher": "with --real-supervision pseudo: the checkpoint that labels the real frames (e.g. a synthetic-only "
+               "model; the student of one round can teach the next)",
     "pose_weight": "weight of the pose loss (metres + 50 x radians) with --supervision depth+pose",
     "depth_output": "how the network's sigmoid becomes depth: disparity (the paper's), log, or auto "
                     "(disparity with --supervision none, log otherwise; with --init the checkpoint's)",
@@ -214,9 +218,15 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     unknown = sorted(set(cfg.real_supervision) - set(REAL_SIGNALS))
     if unknown or not cfg.real_supervision:
         raise UserError(f"--real-supervision {' '.join(unknown or ['(none)'])} is not one of {', '.join(REAL_SIGNALS)}")
-    if "sfm" in cfg.real_supervision and not cfg.real:
-        raise UserError("--real-supervision sfm supervises real frames; give them with --real")
-    if cfg.supervision != "none" and not cfg.data and "sfm" not in cfg.real_supervision:
+    for signal in ("sfm", "pseudo"):
+        if signal in cfg.real_supervision and not cfg.real:
+            raise UserError(f"--real-supervision {signal} supervises real frames; give them with --real")
+    if "pseudo" in cfg.real_supervision and cfg.supervision == "depth+pose" and "sfm" not in cfg.real_supervision:
+        raise UserError("--real-supervision pseudo labels depth at the teacher's scale, not in metres; with --supervision "
+                        "depth+pose add sfm (the labels are brought to the SfM's scale) or use --supervision depth")
+    if ("pseudo" in cfg.real_supervision) != bool(cfg.teacher):
+        raise UserError("--real-supervision pseudo and --teacher CKPT go together: the teacher labels the real frames")
+    if cfg.supervision != "none" and not cfg.data and not {"sfm", "pseudo"} & set(cfg.real_supervision):
         raise UserError(f"--supervision {cfg.supervision} learns from synthetic frames; give them with --data")
     if not (cfg.depth_weight >= 0 and cfg.pose_weight >= 0):
         raise UserError("--depth-weight and --pose-weight must be 0 or more")

@@ -36,6 +36,7 @@ class SequenceSource:
     is_real: bool
     supervised: bool = False        # its known depth and poses supervise (synthetic: exact; real: its own SfM)
     depth_cap: float = 0.0          # > 0: depth at or beyond this many metres does not supervise
+    labeller: object = None         # a train.pseudo_labels.PseudoLabeller: a teacher's labels supervise (real)
     _cache: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
@@ -72,12 +73,30 @@ class SequenceSource:
             self._cache[key] = (np.where(valid, depth, 0.0).astype(np.float32), valid.astype(bool))
         return self._cache[key]
 
-    def known(self, triplet: tuple[int, int, int]) -> bool:
+    def poses_known(self, triplet: tuple[int, int, int]) -> bool:
         """The sequence supervises and the reference's depth and the three frames' poses are known (exact for a
         synthetic sequence; for a real one, its SfM registered all three frames)."""
         frames = [self.sequence.frames[p] for p in triplet]
         return (self.supervised and frames[1].depth is not None
                 and all(f.camera_to_world is not None for f in frames))
+
+    def depth_known(self, triplet: tuple[int, int, int]) -> bool:
+        """The reference's depth supervises: known exactly or from the SfM (as poses_known), or a teacher labels it."""
+        return self.labeller is not None or (self.supervised and self.sequence.frames[triplet[1]].depth is not None)
+
+    def reference_depth(self, pos: int) -> tuple[np.ndarray, np.ndarray]:
+        """(H, W) depth and validity that supervise frame pos on the canvas: the known depth, the teacher's labels,
+        or both merged (train/pseudo_labels.py)."""
+        known = self.supervised and self.sequence.frames[pos].depth is not None
+        if self.labeller is None:
+            return self.depth_at(pos)
+        from train.pseudo_labels import merge_with_sfm
+
+        key = ("pseudo", pos)
+        if key not in self._cache:
+            self._cache[key] = self.labeller.label(self.frame(pos), canvas_intrinsics(self.sequence.intrinsics,
+                                                                                      self.placement))
+        return merge_with_sfm(self.depth_at(pos), self._cache[key]) if known else self._cache[key]
 
     def val_frames(self, limit: int) -> list[int]:
         """Up to `limit` held-out positions, evenly spread."""
@@ -119,7 +138,8 @@ def choose_model_camera(sequences: list[Sequence], width: int, height: int, hfov
 
 
 def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_flow: float,
-                val_fraction: float, is_real: bool, supervised: bool = False, depth_cap: float = 0.0) -> SequenceSource:
+                val_fraction: float, is_real: bool, supervised: bool = False, depth_cap: float = 0.0,
+                labeller=None) -> SequenceSource:
     """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError."""
     folder = seq.folder
     poses = None if any(f.camera_to_world is None for f in seq.frames) else seq.poses()
@@ -140,7 +160,7 @@ def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_fl
         raise UserError(f"--real-supervision sfm: {folder} has no structure-from-motion depth and poses; run "
                         f"`scenegen gt-real {folder}` on it first")
     return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real, supervised,
-                          depth_cap)
+                          depth_cap, labeller)
 
 
 def open_folder(folder: str, width: int, height: int, frame_offset: int = 0, target_flow: float = 0.03,
@@ -194,7 +214,7 @@ class TripletData:
     def item(self, source_id: int, triplet: tuple[int, int, int], aug_key: tuple[int, ...] | None) -> dict:
         """images (3, 3, H, W) uint8 [left, reference, right], K (3, 3), params (9,) augmentation parameters;
         supervised: depth (1, H, W) and depth_valid (1, H, W) of the reference, poses (3, 4, 4) camera-to-world,
-        supervised (bool: depth and poses are known)."""
+        supervised (bool: the depth supervises), poses_known (bool: the poses are known)."""
         src = self.sources[source_id]
         frames = np.stack([src.frame(p) for p in triplet]).transpose(0, 3, 1, 2)
         if aug_key is None or self.augment is None:
@@ -204,16 +224,18 @@ class TripletData:
         out = {"images": torch.from_numpy(np.ascontiguousarray(frames)), "K": torch.from_numpy(src.K).float(),
                "params": torch.from_numpy(params)}
         if self.supervised:
-            known = src.known(triplet)
-            if known:
-                depth, valid = src.depth_at(triplet[1])
-                poses = np.stack([src.sequence.frames[p].camera_to_world for p in triplet])
+            depth_known, poses_known = src.depth_known(triplet), src.poses_known(triplet)
+            if depth_known:
+                depth, valid = src.reference_depth(triplet[1])
             else:
                 depth, valid = np.zeros((src.height, src.width), np.float32), np.zeros((src.height, src.width), bool)
+            if poses_known:
+                poses = np.stack([src.sequence.frames[p].camera_to_world for p in triplet])
+            else:
                 poses = np.broadcast_to(np.eye(4), (3, 4, 4))
             out.update(depth=torch.from_numpy(depth)[None], depth_valid=torch.from_numpy(valid)[None],
                        poses=torch.from_numpy(np.ascontiguousarray(poses, dtype=np.float32)),
-                       supervised=torch.tensor(known))
+                       supervised=torch.tensor(depth_known), poses_known=torch.tensor(poses_known))
         return out
 
     def batch(self, epoch: int, positions: range, items: list[tuple[int, int]]) -> dict[str, torch.Tensor]:

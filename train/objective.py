@@ -60,6 +60,7 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
     warp_poses = poses
     if "supervised" in batch:      # supervision from exact synthetic depth, or from the real frames' own SfM
         known = batch["supervised"].to(device)
+        poses_known = batch.get("poses_known", batch["supervised"]).to(device)
         gt_depth, gt_valid, gt_poses = known_targets(batch, params, device)
         gt_valid = gt_valid & known[:, None, None, None]
         lam = METRIC_LAMBDA if settings.supervision == "depth+pose" else SCALE_INVARIANT_LAMBDA
@@ -69,9 +70,10 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
         else:
             per_scale = [log_depth_loss(d, gt_depth, gt_valid, lam) for d in depth.view(S, B, 1, H, W)]
         losses["depth"] = torch.stack(per_scale).mean()
-        if settings.supervision == "depth+pose" and bool(known.any()):
-            warp_poses = [torch.where(known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
-            losses["pose"] = pose_loss(torch.cat([p[known] for p in poses]), torch.cat([g[known] for g in gt_poses]))
+        if settings.supervision == "depth+pose" and bool(poses_known.any()):
+            warp_poses = [torch.where(poses_known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
+            losses["pose"] = pose_loss(torch.cat([p[poses_known] for p in poses]),
+                                       torch.cat([g[poses_known] for g in gt_poses]))
     photometric, smooth = reprojection_objective(depth, smoothness_maps(outputs, core), warp_poses, clean, K,
                                                  settings.ssim_alpha)
     loss = (photometric + settings.smoothness * smooth + settings.depth_weight * losses["depth"]

@@ -185,13 +185,19 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
             if not q.depth_is_metric():
                 raise UserError(f"--real-supervision sfm with --supervision depth+pose needs metric poses, but the "
                                 f"reconstruction of {q.folder} has no GPS scale; use --supervision depth")
+    labeller = None
+    if "pseudo" in cfg.real_supervision:
+        from train.pseudo_labels import PseudoLabeller
+
+        labeller = PseudoLabeller(cfg.teacher)
     open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
                                           supervised=sfm if real else cfg.supervision != "none",
-                                          depth_cap=cfg.supervision_max_depth)
+                                          depth_cap=cfg.supervision_max_depth, labeller=labeller if real else None)
     synthetic = [open_(q, False) for q in synthetic_seqs]
     real = [open_(q, True) for q in real_seqs]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
-    data = TripletData(synthetic, real, cfg.mix, cfg.seed, augment, supervised=cfg.supervision != "none" or sfm)
+    data = TripletData(synthetic, real, cfg.mix, cfg.seed, augment,
+                       supervised=cfg.supervision != "none" or sfm or labeller is not None)
     return data, val_sequences, camera
 
 
