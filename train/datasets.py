@@ -37,7 +37,7 @@ class SequenceSource:
     supervised: bool = False        # its known depth and poses supervise (synthetic: exact; real: its own SfM)
     depth_cap: float = 0.0          # > 0: depth at or beyond this many metres does not supervise
     labeller: object = None         # a train.pseudo_labels.PseudoLabeller: a teacher's labels supervise (real)
-    _cache: dict[int, np.ndarray] = field(default_factory=dict, repr=False)
+    _cache: dict = field(default_factory=dict, repr=False)    # frames, depth, labels by position
 
     @property
     def K(self) -> np.ndarray:
