@@ -42,8 +42,12 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
     d = to_json(cfg)
     for key in ("out", "export_mesh", "overwrite", *(f.name for f in fields(CameraOptions))):
         d.pop(key)
+    d["flight"].pop("climb_to_clear")       # a flight option added later, left off in the same way
     assert cfg.fingerprint() == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert RenderConfig(scene="urban", seed=3, vignetting=0.2).fingerprint() != cfg.fingerprint()
+    climbing = RenderConfig(scene="urban", seed=3)
+    climbing.flight.climb_to_clear = True
+    assert climbing.fingerprint() != cfg.fingerprint()
 
 
 def test_vignetting_darkens_the_corners_by_the_set_amount():
