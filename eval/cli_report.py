@@ -1,4 +1,5 @@
-"""`scenegen report --plan PLAN [--budget smoke] --out DIR`: run a domain-gap plan and write the report."""
+"""`scenegen report --plan PLAN [--budget smoke] [--experiments A,B] --out DIR`: run a domain-gap plan and write
+the report."""
 
 from __future__ import annotations
 
@@ -22,16 +23,20 @@ def add_arguments(parser) -> None:
     parser.add_argument("--budget", default="full", help="budget table of the plan: smoke (minutes) or full")
     parser.add_argument("--out", required=True, metavar="DIR", help="report folder (report.html, report.md, "
                                                                      "metrics.json, figures/)")
+    parser.add_argument("--experiments", default="", metavar="A,B,...",
+                        help="train and report only these experiments of the plan (with the budget's settings, "
+                             "the same runs folder and the checkpoints already there) instead of the budget's "
+                             "experiments = [...]; the report's sections must still find the ones they name")
     parser.add_argument("--workers", type=int, default=1, metavar="N",
                         help="trainings run at once, each in its own process with an equal share of the cores")
 
 
-def build_report(plan_path, budget: str, out, log=print, workers: int = 1) -> Path:
+def build_report(plan_path, budget: str, out, log=print, workers: int = 1, only: list[str] | None = None) -> Path:
     """Everything is computed and drawn in a temporary folder; only then does it replace out's files."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out} is a file; choose a folder")
-    plan = load_plan(plan_path, budget)
+    plan = load_plan(plan_path, budget, only)
     if workers < 1:
         raise UserError(f"--workers {workers} must be at least 1")
     doc, arrays = run_plan(plan, log, workers)
@@ -55,7 +60,8 @@ def build_report(plan_path, budget: str, out, log=print, workers: int = 1) -> Pa
 
 
 def run(args) -> int:
-    out = build_report(args.plan, args.budget, args.out, workers=args.workers)
+    only = [name.strip() for name in args.experiments.split(",") if name.strip()]
+    out = build_report(args.plan, args.budget, args.out, workers=args.workers, only=only)
     print(f"wrote {out / 'report.html'}, report.md, metrics.json and figures/")
     return 0
 

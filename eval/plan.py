@@ -215,15 +215,15 @@ def _experiment(name: str, entry: dict, sequences: dict, datasets: dict) -> Expe
     return exp
 
 
-def _budget_experiments(budget: str, chosen: list[str], experiments: dict, raw: dict) -> dict:
+def _budget_experiments(where: str, chosen: list[str], experiments: dict, raw: dict) -> dict:
     """The experiments a budget's experiments = [...] keeps (with what each is fine-tuned from); [matrix]
     mixes and [features] models in raw are narrowed to them, and every other section must name a kept one."""
-    _require_names(f"[budget.{budget}] experiments", chosen, experiments, "experiment")
+    _require_names(where, chosen, experiments, "experiment")
     kept = {name: experiments[name] for name in chosen}
     for exp in kept.values():
         for dep in exp.depends_on():
             if dep not in kept:
-                raise UserError(f"plan: [budget.{budget}] experiments keeps {exp.name!r} but not {dep!r}, "
+                raise UserError(f"plan: {where} keeps {exp.name!r} but not {dep!r}, "
                                 f"which it is fine-tuned from or taught by; add {dep!r}")
     matrix, features, camera = raw.get("matrix", {}), raw.get("features", {}), raw.get("camera", {})
     if "models" in camera:
@@ -236,10 +236,9 @@ def _budget_experiments(budget: str, chosen: list[str], experiments: dict, raw: 
     refs += [("[generalisation] model", raw.get("generalisation", {}).get("model")),
              ("[sgbm] compare", raw.get("sgbm", {}).get("compare")),
              ("[qualitative] model", raw.get("qualitative", {}).get("model"))]
-    for where, name in refs:
+    for section, name in refs:
         if name is not None and name not in kept:
-            raise UserError(f"plan: {where} names experiment {name!r}, which [budget.{budget}] experiments "
-                            f"leaves out; keep it there")
+            raise UserError(f"plan: {section} names experiment {name!r}, which {where} leaves out; keep it there")
     return kept
 
 
@@ -256,11 +255,15 @@ def _check_camera(camera: dict, experiments: dict, sequences: dict, datasets: di
     _tests("[camera] tests", camera.get("tests", []), sequences, datasets)
 
 
-def load_plan(path: str | Path, budget: str = "full") -> Plan:
-    """Read and check a plan file; relative paths are taken from the current folder."""
+def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = None) -> Plan:
+    """Read and check a plan file; relative paths are taken from the current folder. only (`scenegen report
+    --experiments`) replaces the budget's experiments = [...] with a subset of the plan's experiments."""
     path = Path(path)
     raw = load_toml(path)
     b = _budget(raw, budget)
+    where = f"[budget.{budget}] experiments"
+    if only:
+        b.experiments, where = list(dict.fromkeys(only)), "--experiments"
     data_dir = Path(raw.get("data_dir", "data/domain-gap"))
     sequences = {}
     for name, entry in raw.get("sequences", {}).items():
@@ -300,7 +303,7 @@ def load_plan(path: str | Path, budget: str = "full") -> Plan:
             raise UserError(f"plan: experiment {exp.name!r} names a teacher but its train.real_supervision has no "
                             f"\"pseudo\"; add it, or drop the teacher")
     if b.experiments:
-        experiments = _budget_experiments(budget, b.experiments, experiments, raw)
+        experiments = _budget_experiments(where, b.experiments, experiments, raw)
     seeds = [int(s) for s in (b.seeds or raw.get("seeds") or [raw.get("seed", 0)])]
     if len(set(seeds)) != len(seeds):
         raise UserError(f"plan: seeds {seeds} repeat a seed; every training seed must be different")

@@ -90,12 +90,12 @@ real_test = "lewis"
 """
 
 
-def _load(tmp_path, extra="", budget="full"):
+def _load(tmp_path, extra="", budget="full", only=None):
     from eval.plan import load_plan
 
     path = tmp_path / "plan.toml"
     path.write_text(PLAN.format(extra=extra))
-    return load_plan(path, budget)
+    return load_plan(path, budget, only)
 
 
 def test_plan_seeds_datasets_folds_and_experiment_settings(tmp_path):
@@ -130,6 +130,16 @@ def test_a_budget_may_train_a_subset_of_the_experiments(tmp_path):
         _load(tmp_path, FEW.format(chosen='["a", "zzz"]'), budget="few")
     with pytest.raises(UserError, match="leaves out"):
         _load(tmp_path, FEW.format(chosen='["a", "ft"]') + '[qualitative]\nmodel = "b"\n', budget="few")
+
+
+def test_report_experiments_replace_the_budgets_list(tmp_path):
+    """`scenegen report --experiments a,b`: a subset of the plan's experiments under the budget's settings."""
+    plan = FEW.format(chosen='["a", "ft"]')
+    assert list(_load(tmp_path, plan, budget="few", only=["b", "a", "b"]).experiments) == ["b", "a"]
+    with pytest.raises(UserError, match="--experiments keeps 'ft' but not 'a'"):
+        _load(tmp_path, plan, budget="few", only=["ft"])
+    with pytest.raises(UserError, match="which --experiments leaves out"):
+        _load(tmp_path, plan + '[qualitative]\nmodel = "b"\n', only=["a"])
 
 
 @pytest.mark.parametrize("extra, message", [
