@@ -14,8 +14,8 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from eval.plan import load_plan  # noqa: E402
-from eval.report_run import PlanRunner  # noqa: E402
+from eval.plan import load_plan
+from eval.report_run import PlanRunner
 
 
 def main() -> None:
