@@ -52,6 +52,7 @@ def main() -> None:
     parser.add_argument("--budget", required=True)
     parser.add_argument("--models", nargs="+", required=True, help="experiments of the plan to score")
     parser.add_argument("--tests", nargs="+", required=True, help="test references: lewis:all, caliterra, syn_test:test")
+    parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
     parser.add_argument("--out", help="write the scores (the report's group documents) to this JSON file")
     args = parser.parse_args()
     plan = load_plan(args.plan, args.budget)
@@ -63,7 +64,7 @@ def main() -> None:
     plan.sgbm, plan.features, plan.generalisation = {}, {}, {}
     runner = PlanRunner(plan)
     runner.prepare_data()
-    runner.train_all(1)
+    runner.train_all(args.workers)
     scores = score_tests(runner, list(args.models), list(args.tests))
     print_tables(scores["groups"], list(args.models))
     if args.out:
