@@ -20,6 +20,11 @@ from scenegen.depth_metrics import DEFAULT_MAX_DEPTH, aggregate, image_metrics, 
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 
+# The fewest scored pixels that make a frame count, for the model and the trivial rows alike: a fitted plane (the
+# ground_plane baseline) needs three, and a frame with fewer says nothing about the shape of a depth map. Sparse
+# real ground truth capped at the paper's 100 m leaves some lewis photos with one or two points.
+MIN_SCORED_PIXELS = 3
+
 DepthSource = Callable[[Sequence, int], tuple[np.ndarray, np.ndarray | None]]
 
 
@@ -95,7 +100,7 @@ def evaluate(sequences: list[Sequence], source: DepthSource, settings: EvalSetti
                               pred_valid=pred_valid)
             row = {"sequence": name, "frame": seq.frames[pos].index, "rgb": seq.frames[pos].rgb,
                    "gt_pixels": int(valid_pixels(gt, mask, max_depth).sum())}
-            if m is None:
+            if m is None or m["n_pixels"] < MIN_SCORED_PIXELS:
                 row.update(scored=False)
                 doc["per_image"].append(row)
                 continue

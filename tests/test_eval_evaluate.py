@@ -31,6 +31,23 @@ def test_exact_depth_scores_perfectly_and_beats_baselines(synthetic):
     assert "constant" in format_table(doc)
 
 
+def test_a_frame_with_fewer_ground_truth_pixels_than_a_plane_needs_is_left_unscored(synthetic, tmp_path):
+    """Sparse real depth capped at 100 m leaves some lewis photos one or two points: such a frame is not scored, for
+    the model nor for the trivial rows (the fitted plane needs three), and the others still are."""
+    import shutil
+
+    sparse = tmp_path / "sparse"
+    shutil.copytree(synthetic, sparse)
+    depth = read_sequence(sparse).depth(1)
+    two_points = np.full_like(depth, np.inf)
+    two_points[5, 7], two_points[20, 30] = depth[5, 7], depth[20, 30]
+    write_depth_exr(sparse / "depth" / "000001.exr", two_points)
+    doc = evaluate([read_sequence(sparse)], lambda s, i: (s.depth(i), None))
+    assert [r["scored"] for r in doc["per_image"]] == [True, False, True, True]
+    assert doc["aggregate"]["sparse"]["n_images"] == 3
+    assert doc["baselines"]["sparse"]["ground_plane"]["n_images"] == 3
+
+
 def _save_checkpoint(path, resolution=(64, 64)):
     from train.checkpoint import save_checkpoint
     from train.networks import DepthPoseModel
