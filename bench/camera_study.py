@@ -19,10 +19,11 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from eval.output import json_ready
-from eval.plan import load_plan
-from eval.report.matrix_section import HEADLINE, score_tests
-from eval.report_run import PlanRunner
+from eval.output import json_ready  # noqa: E402
+from eval.plan import load_plan  # noqa: E402
+from eval.report.matrix_section import HEADLINE, score_tests  # noqa: E402
+from eval.report_run import PlanRunner  # noqa: E402
+from scenegen.errors import UserError  # noqa: E402
 
 
 def _cell(agg: dict) -> str:
@@ -56,12 +57,7 @@ def main() -> None:
     parser.add_argument("--out", help="write the scores (the report's group documents) to this JSON file")
     args = parser.parse_args()
     plan = load_plan(args.plan, args.budget)
-    keep = set(args.models)
-    for name in args.models:
-        keep |= set(plan.experiments[name].depends_on())
-    plan.experiments = {n: e for n, e in plan.experiments.items() if n in keep}
-    plan.camera, plan.matrix = {}, {"test": list(args.tests)}
-    plan.sgbm, plan.features, plan.generalisation = {}, {}, {}
+    plan.narrow(args.models, args.tests)
     runner = PlanRunner(plan)
     runner.prepare_data()
     runner.train_all(args.workers)
@@ -76,4 +72,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except UserError as exc:
+        sys.exit(f"error: {exc}")

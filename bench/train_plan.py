@@ -14,8 +14,9 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from eval.plan import load_plan
-from eval.report_run import PlanRunner
+from eval.plan import load_plan  # noqa: E402
+from eval.report_run import PlanRunner  # noqa: E402
+from scenegen.errors import UserError  # noqa: E402
 
 
 def main() -> None:
@@ -27,12 +28,7 @@ def main() -> None:
     args = parser.parse_args()
     plan = load_plan(args.plan, args.budget)
     if args.experiments:
-        keep = set(args.experiments)
-        for name in args.experiments:
-            keep |= set(plan.experiments[name].depends_on())
-        plan.experiments = {n: e for n, e in plan.experiments.items() if n in keep}
-        plan.camera, plan.matrix = {}, {"test": []}
-        plan.sgbm, plan.features, plan.generalisation = {}, {}, {}
+        plan.narrow(args.experiments)
     runner = PlanRunner(plan)
     runner.prepare_data()
     runner.train_all(args.workers)
@@ -40,4 +36,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except UserError as exc:
+        sys.exit(f"error: {exc}")

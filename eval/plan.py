@@ -124,6 +124,22 @@ class Plan:
     datasets: dict[str, DatasetEntry] = field(default_factory=dict)
     camera: dict = field(default_factory=dict)      # [camera]: models, tests
 
+    def narrow(self, names: list[str], tests: list[str] = ()) -> None:
+        """Keep only the experiments named (and, transitively, what they are fine-tuned from or taught by) and only
+        `tests` as the matrix's tests; every other section is emptied, so that preparing and training the plan
+        touch nothing else (bench/train_plan.py, bench/camera_study.py: part of a plan without the report)."""
+        _require_names("the experiments asked for", names, self.experiments, "experiment")
+        _tests("the tests asked for", tests, self.sequences, self.datasets)
+        keep, todo = set(), list(names)
+        while todo:
+            name = todo.pop()
+            if name not in keep:
+                keep.add(name)
+                todo += self.experiments[name].depends_on()
+        self.experiments = {n: e for n, e in self.experiments.items() if n in keep}
+        self.camera, self.matrix = {}, {"test": list(tests)}
+        self.sgbm, self.features, self.generalisation = {}, {}, {}
+
     def run_dir(self, experiment: str, seed: int | None = None) -> Path:
         """runs/<budget>/<experiment>, with a seed-<s> folder below it for every seed but a lone one."""
         base = self.runs / self.budget_name / experiment

@@ -142,6 +142,19 @@ def test_report_experiments_replace_the_budgets_list(tmp_path):
         _load(tmp_path, plan + '[qualitative]\nmodel = "b"\n', only=["a"])
 
 
+def test_a_plan_narrowed_to_some_experiments_keeps_what_they_start_from(tmp_path):
+    """bench/train_plan.py, bench/camera_study.py: only the named experiments, what they are fine-tuned from, and
+    the tests asked for; unknown names are one sentence."""
+    plan = _load(tmp_path, FEW.format(chosen='["a", "ft"]'), budget="few")
+    plan.narrow(["ft"], ["lewis"])
+    assert sorted(plan.experiments) == ["a", "ft"] and plan.matrix == {"test": ["lewis"]}
+    assert plan.sgbm == plan.features == plan.generalisation == plan.camera == {}
+    with pytest.raises(UserError, match="names experiment 'nope'"):
+        _load(tmp_path).narrow(["nope"])
+    with pytest.raises(UserError, match="the tests asked for"):
+        _load(tmp_path).narrow(["a"], ["nowhere"])
+
+
 @pytest.mark.parametrize("extra, message", [
     ("[experiments.c]\ndata = [\"syn\"]\nsupervision = \"metric\"", "supervision"),
     ("[experiments.c]\ndata = [\"syn\"]\ntrain = { out = \"x\" }", "TrainConfig"),
