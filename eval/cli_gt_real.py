@@ -24,6 +24,8 @@ _HELP_TEXTS = {
     "gps_sigma_horizontal": "GPS east/north standard deviation, metres (prior weight; outlier gate)",
     "gps_sigma_vertical": "GPS altitude standard deviation, metres (prior weight; outlier gate)",
     "init_attempts": "models built from different initial image pairs while a model disagrees with GPS",
+    "by_stretch": "reconstruct each run of consecutive frame indices on its own (a sequence of separate flight "
+                  "stretches, e.g. the training folds around a test fold), all in one ENU frame",
     "level": "ground: make the sparse ground plane horizontal (camera GPS altitude is poor); gps: keep GPS up",
 }
 
@@ -34,9 +36,8 @@ def add_arguments(parser) -> None:
                             choices={"matching": ["sequential", "exhaustive"], "level": ["ground", "gps"]})
 
 
-def run(args) -> int:
-    opts = resolve_config(GtRealOptions, args)
-    stats = compute_real_ground_truth(args.sequence, opts)
+def _model_lines(stats: dict) -> list[str]:
+    """What one reconstruction registered, how well, and how it was scaled and levelled."""
     gps = stats["gps"]
     scale = "arbitrary (no GPS in the frames)"
     if gps:
@@ -44,13 +45,25 @@ def run(args) -> int:
                  f"{gps['written_residual_horizontal_rms_m']:.1f} m horizontal, "
                  f"{gps['written_residual_vertical_rms_m']:.1f} m vertical rms"
                  f"{', held to GPS in the mapping' if stats['gps_prior'] else ''})")
-    print(f"registered {stats['registered_frames']}/{stats['frames']} frames, {stats['points3D_kept']} points "
-          f"kept of {stats['points3D']}, mean reprojection error {stats['mean_reprojection_error_px']:.2f} px, "
-          f"mean track length {stats['mean_track_length']:.2f}, {stats['depth_pixels_per_frame']:.0f} depth "
-          f"pixels per frame ({100 * stats['density']:.3f} % of the image); scale {scale}")
+    lines = [f"registered {stats['registered_frames']}/{stats['frames']} frames, {stats['points3D_kept']} points "
+             f"kept of {stats['points3D']}, mean reprojection error {stats['mean_reprojection_error_px']:.2f} px, "
+             f"mean track length {stats['mean_track_length']:.2f}, {stats['depth_pixels_per_frame']:.0f} depth "
+             f"pixels per frame ({100 * stats['density']:.3f} % of the image); scale {scale}"]
+    return lines + ([_up_line(stats["ground_plane"])] if gps else [])
+
+
+def run(args) -> int:
+    opts = resolve_config(GtRealOptions, args)
+    stats = compute_real_ground_truth(args.sequence, opts)
+    if stats.get("by_stretch"):
+        print(f"registered {stats['registered_frames']}/{stats['frames']} frames in {len(stats['stretches'])} "
+              f"stretches reconstructed on their own")
+        for part in stats["stretches"]:
+            first, last = part["frame_indices"]
+            print(f"stretch {first}-{last}: " + (part["error"] if "error" in part else "\n  ".join(_model_lines(part))))
+    else:
+        print("\n".join(_model_lines(stats)))
     print(f"wrote depth/, mask/, cameras.json, transforms.json and {STATS_FILE} in {args.sequence}")
-    if gps:
-        print(_up_line(stats["ground_plane"]))
     if stats["unregistered"]:
         print(f"frames without ground truth (not registered): {json.dumps(stats['unregistered'])}")
     if stats["gps_rejected"]:

@@ -112,6 +112,8 @@ class GtRealOptions:
     gps_sigma_vertical: float = 10.0    # metres, of the GPS altitude
     init_attempts: int = 3              # models built from different initial pairs while GPS disagrees
     level: str = "ground"               # "ground": the ground plane is horizontal; "gps": GPS up is kept
+    by_stretch: bool = False            # each stretch of consecutive frame indices reconstructed on its own
+                                        # (eval/gt_real_stretches.py), all in one ENU frame
 
 
 @dataclass
@@ -157,12 +159,13 @@ def _spread(points: np.ndarray) -> float:
     return float(np.linalg.norm(points - points.mean(0), axis=1).max())
 
 
-def gps_priors(seq: Sequence, opts: GtRealOptions) -> dict[str, np.ndarray] | None:
-    """Image name -> ENU position (the same reference as the alignment); None without enough GPS or spread."""
+def gps_priors(seq: Sequence, opts: GtRealOptions, reference: tuple | None = None) -> dict[str, np.ndarray] | None:
+    """Image name -> ENU position around reference (default: the GPS of the lowest frame index, as the alignment's);
+    None without enough GPS or spread."""
     gps = sequence_gps(seq)
     if len(gps) < max(opts.min_gps_frames, 3):
         return None
-    enu, _ = gps_to_enu(gps)
+    enu, _ = gps_to_enu(gps, reference)
     if _spread(np.stack(list(enu.values()))) < 1.0:
         return None
     by_index = {f.index: f.rgb for f in seq.frames}
@@ -602,10 +605,10 @@ def align_to_gps(centres: dict, enu: dict, points: np.ndarray, opts: GtRealOptio
     return similarity, {k for k, ok in zip(keys, inliers) if ok}, ground
 
 
-def _world_similarity(centres: dict, gps: dict, xyz: np.ndarray, opts: GtRealOptions):
-    """Model -> written world: GPS-aligned (gps_alignment) and levelled (level_to_ground); ((s, R, t), GPS
-    record, ground-plane record), or the identity and None, None without (enough) GPS."""
-    align = gps_alignment(centres, gps, opts.min_gps_frames, opts)
+def _world_similarity(centres: dict, gps: dict, xyz: np.ndarray, opts: GtRealOptions, reference: tuple | None):
+    """Model -> written world (ENU around reference): GPS-aligned (gps_alignment) and levelled (level_to_ground);
+    ((s, R, t), GPS record, ground-plane record), or the identity and None, None without (enough) GPS."""
+    align = gps_alignment(centres, gps, opts.min_gps_frames, opts, reference)
     if align is None:
         return (1.0, np.eye(3), np.zeros(3)), None, None
     info = align[3]
@@ -622,15 +625,15 @@ def _world_similarity(centres: dict, gps: dict, xyz: np.ndarray, opts: GtRealOpt
     return similarity, info, ground
 
 
-def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions):
-    """Per registered frame (GPS-consistent where there is GPS): pose (aligned, levelled), sparse depth and
-    mask; plus statistics. (frames, stats)."""
+def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions, reference: tuple | None = None):
+    """Per registered frame (GPS-consistent where there is GPS): pose (aligned, levelled; ENU around reference,
+    default the GPS of the lowest frame index), sparse depth and mask; plus statistics. (frames, stats)."""
     intr = seq.intrinsics
     w2c, keypoints = _registered_frames(recon, seq)
     centres = {idx: invert_pose(M)[:3, 3] for idx, M in w2c.items()}
     gps = sequence_gps(seq)
     kept_ids, xyz = _kept_points(recon, opts)
-    similarity, gps_info, ground = _world_similarity(centres, gps, xyz, opts)
+    similarity, gps_info, ground = _world_similarity(centres, gps, xyz, opts, reference)
     max_depth = None if gps_info is None else (opts.max_depth or DEFAULT_METRIC_MAX_DEPTH)  # arbitrary scale: none
     world = _apply(similarity, xyz)
     kept = dict(zip(kept_ids, world))
@@ -711,6 +714,18 @@ def check_options(opts: GtRealOptions) -> None:
                         "--init-attempts at least 1")
 
 
+def reconstruct(seq: Sequence, workdir: Path, opts: GtRealOptions, log=print, reference: tuple | None = None):
+    """Structure from motion of the frames of seq (held to their GPS around reference) in workdir, and their
+    ground truth: (frames, stats), as ground_truth_from_model. Raises UserError."""
+    priors, attempts = gps_priors(seq, opts, reference), []
+    recon = run_sfm(seq, workdir, opts, log, priors=priors, attempts=attempts)
+    frames, stats = ground_truth_from_model(recon, seq, opts, reference)
+    stats["gps_prior"] = bool(priors) and opts.gps_prior
+    stats["gps_prior_frames"] = len(priors or {}) if opts.gps_prior else 0
+    stats["mapping_attempts"] = attempts
+    return frames, stats
+
+
 def compute_real_ground_truth(folder: str | Path, opts: GtRealOptions | None = None, log=print) -> dict:
     """The whole of `scenegen gt-real` on one sequence folder; returns the statistics."""
     opts = opts or GtRealOptions()
@@ -721,12 +736,11 @@ def compute_real_ground_truth(folder: str | Path, opts: GtRealOptions | None = N
     workdir = Path(tempfile.mkdtemp(prefix=".gt-real-", dir=seq.folder))
     try:
         t0 = time.time()
-        priors, attempts = gps_priors(seq, opts), []
-        recon = run_sfm(seq, workdir, opts, log, priors=priors, attempts=attempts)
-        frames, stats = ground_truth_from_model(recon, seq, opts)
-        stats["gps_prior"] = bool(priors) and opts.gps_prior
-        stats["gps_prior_frames"] = len(priors or {}) if opts.gps_prior else 0
-        stats["mapping_attempts"] = attempts
+        if opts.by_stretch:
+            from eval.gt_real_stretches import ground_truth_by_stretch
+            frames, stats = ground_truth_by_stretch(seq, workdir, opts, log)
+        else:
+            frames, stats = reconstruct(seq, workdir, opts, log)
         stats["seconds"] = round(time.time() - t0, 1)
         stats["options"] = asdict(opts)
         write_ground_truth(seq, frames, stats, workdir / "staging")

@@ -137,9 +137,10 @@ def sfm_fold_folder(entry: SequenceEntry, seq, k: int, log=print) -> Path:
                           ground_truth=False)
     if not (folder / STATS_FILE).is_file():
         matching = (entry.make or {}).get("matching") or ("exhaustive" if len(outside) <= 30 else "sequential")
-        stats = compute_real_ground_truth(folder, GtRealOptions(matching=matching), log=lambda m: None)
-        log(f"gt-real {entry.name} fold {k} (training photos only): {stats['registered_frames']}/{stats['frames']} "
-            f"frames registered")
+        # by stretch: the training folds on either side of a test fold are separate flights (eval/gt_real_stretches.py)
+        stats = compute_real_ground_truth(folder, GtRealOptions(matching=matching, by_stretch=True), log=lambda m: None)
+        log(f"gt-real {entry.name} fold {k} (training photos only, {len(stats['stretches'])} stretch(es)): "
+            f"{stats['registered_frames']}/{stats['frames']} frames registered")
     return folder
 
 
