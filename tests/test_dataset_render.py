@@ -101,6 +101,16 @@ def test_rerun_renders_nothing(one_worker):
     assert stamps == {p: p.stat().st_mtime_ns for p in (root / "sequences").rglob("*") if p.is_file()}
 
 
+def test_a_complete_dataset_is_read_while_another_run_holds_it(one_worker):
+    from scenegen.atomic import folder_lock
+
+    root, manifest, _ = one_worker
+    with folder_lock(root, "scenegen dataset"):     # another runner (a second training of the same plan)
+        lines = []
+        again = build_dataset(TINY, root, workers=1, log=lines.append)
+    assert "nothing to do" in lines[-1] and _checksums(again) == _checksums(manifest)
+
+
 def test_failed_task_is_retried_reported_with_its_seed_and_others_finish(tmp_path, capsys):
     plan = tmp_path / "small.toml"
     plan.write_text(SMALL)

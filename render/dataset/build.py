@@ -21,7 +21,7 @@ from render.dataset.progress import Progress
 from render.sequence import INCOMPLETE_MARKER
 from scenegen.atomic import atomic_write_bytes, folder_lock
 from scenegen.config import build_dataclass
-from scenegen.dataset.manifest import MANIFEST, new_manifest, read_manifest, write_manifest
+from scenegen.dataset.manifest import MANIFEST, manifest_on_disk_is, new_manifest, read_manifest, write_manifest
 from scenegen.dataset.plan import PER_SEQUENCE_KEYS, Plan, load_plan
 from scenegen.dataset.tasks import SEQUENCES_DIR, Task, plan_tasks
 from scenegen.errors import UserError
@@ -193,6 +193,12 @@ class _Run:
             self.writer.flush()
 
 
+def _written_as_planned(root: Path, plan_path: Path, manifest: dict) -> bool:
+    """True when the plan copy and the manifest at root are what this run would write."""
+    copy = root / PLAN_COPY
+    return copy.is_file() and copy.read_bytes() == plan_path.read_bytes() and manifest_on_disk_is(root, manifest)
+
+
 def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2, log=print) -> dict:
     """Render every sequence of the plan at plan_path into out_dir; returns the manifest (dataset.json).
 
@@ -207,6 +213,10 @@ def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2,
                         sum(t.frames for t in tasks if t.name in done))
     # The executor first: a Ray cluster that is not there, or too small for one task, stops the run here.
     executor = make_executor(root, plan, workers, ray_address) if todo else None
+    if not todo and _written_as_planned(root, plan_path, manifest):
+        # nothing to write, so no lock: runs that only need a finished dataset (two trainings of one plan) share it
+        log(f"[dataset] {root}: all {len(tasks)} sequences are complete; nothing to do")
+        return manifest
     try:
         root.mkdir(parents=True, exist_ok=True)
         with folder_lock(root, "scenegen dataset"):

@@ -52,10 +52,23 @@ def new_manifest(plan: Plan, tasks: list[Task]) -> dict:
             "plan_hash": plan.hash(), "sequences": [entry_for(t) for t in tasks], "failed": []}
 
 
-def write_manifest(root: str | Path, manifest: dict) -> None:
+def count_complete(manifest: dict) -> dict:
+    """The manifest with its "complete" block (sequences complete, of how many, by split) brought up to date."""
     counts = {s: sum(1 for e in manifest["sequences"] if e["split"] == s and e["complete"]) for s in SPLITS}
     manifest["complete"] = {"sequences": sum(counts.values()), "of": len(manifest["sequences"]), "by_split": counts}
-    atomic_write_json(Path(root) / MANIFEST, manifest)
+    return manifest
+
+
+def write_manifest(root: str | Path, manifest: dict) -> None:
+    atomic_write_json(Path(root) / MANIFEST, count_complete(manifest))
+
+
+def manifest_on_disk_is(root: str | Path, manifest: dict) -> bool:
+    """True when the manifest file at root holds exactly this manifest (its counts brought up to date)."""
+    try:
+        return json.loads((Path(root) / MANIFEST).read_text()) == json.loads(json.dumps(count_complete(manifest)))
+    except (OSError, ValueError):
+        return False
 
 
 def read_manifest(root: str | Path) -> dict:
