@@ -200,3 +200,19 @@ def test_real_frames_learn_from_a_teachers_labels(worlds, tmp_path):
     assert first > 0 and last < 0.8 * first, (first, last)
     net, const = _delta(student / "last.pt", worlds["test"])
     assert net > const + 0.1, (net, const)
+
+
+def test_a_real_only_run_chooses_its_checkpoint_on_held_out_sfm_depth(worlds, tmp_path):
+    """Without synthetic frames, a run that its real frames' own SfM supervises validates on the sparse SfM depth of
+    its held-out real frames (delta<1.25, higher is better), not on the photometric loss, which hardly follows
+    depth; a real-only run without depth supervision keeps the photometric figure."""
+    from train.trainer import train
+
+    real = [str(_as_sparse_real(w, tmp_path / f"real-{w.name}", keep=0.05, seed=k)) for k, w in enumerate(worlds["train"])]
+    common = dict(data=[], val_data=[], real=real, val_fraction=0.3, frame_offset=1, max_steps=4, val_every=2)
+    sfm = train(_cfg(worlds, tmp_path / "sfm", supervision="depth", real_supervision=["sfm"], **common),
+                log=lambda s: None)
+    values = _records(sfm, "val")
+    assert {r["metric"] for r in values} == {"val_delta_1.25"} and all(0.0 <= r["value"] <= 1.0 for r in values)
+    photometric = train(_cfg(worlds, tmp_path / "photo", **common), log=lambda s: None)
+    assert {r["metric"] for r in _records(photometric, "val")} == {"val_photometric"}

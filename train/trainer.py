@@ -45,8 +45,10 @@ class Validator:
 
     The figure: median-scaled delta<1.25 on synthetic frames with exact depth (higher is better): every frame of
     the --val-data worlds (up to val_max_frames each, evenly spread), or without them the held-out last run of
-    each training sequence; where no such frame exists, the photometric loss of held-out triplets (lower is
-    better); else the training loss. A single validation swings with the frames it happens to see, so best.pt
+    each training sequence; without synthetic frames, the same on the held-out real frames that their own SfM
+    supervises (--real-supervision sfm: a reconstruction of the training photos alone, so no test photo
+    chooses the checkpoint); where no such frame exists, the photometric loss of held-out triplets (lower is
+    better: it hardly follows depth accuracy, so it is the last resort); else the training loss. A single validation swings with the frames it happens to see, so best.pt
     is chosen on the mean of the last val_smoothing figures, not on one peak, from the val_smoothing-th
     validation on (a run with fewer validations keeps its final weights)."""
 
@@ -59,6 +61,10 @@ class Validator:
         else:
             self.depth_frames = [(src.sequence, pos) for src in data.sources if not src.is_real and src.sequence.has_depth()
                                  for pos in src.val_frames(cfg.val_max_frames)]
+        if not self.depth_frames:   # real frames only: those held out with the sparse depth of their own SfM
+            self.depth_frames = [(src.sequence, pos) for src in data.sources if src.is_real and src.supervised
+                                 for pos in src.val_frames(cfg.val_max_frames)
+                                 if src.sequence.frames[pos].depth is not None]
         self.has_triplets = any(src.val_triplets for src in data.sources)
         if self.depth_frames:
             self.metric, self.higher_is_better = "val_delta_1.25", True
