@@ -11,7 +11,7 @@ CAMERA_GPS_AGREEMENT_M = 25.0   # horizontal; GPS is good to ~5 m here, a stretc
 
 
 @pytest.mark.slow
-def test_the_sfm_of_a_training_fold_never_sees_the_test_fold(tmp_path):
+def test_the_sfm_of_a_training_fold_never_sees_the_test_fold(tmp_path, capsys):
     if not LEWIS_IMAGES.is_dir():
         pytest.skip(f"the shipped real photos are not at {LEWIS_IMAGES}")
     pytest.importorskip("pycolmap")
@@ -40,6 +40,19 @@ def test_the_sfm_of_a_training_fold_never_sees_the_test_fold(tmp_path):
         assert sfm_fold_folder(entry, seq, k, log=lambda m: None) == train      # cached, not made again
         if k == 1:
             _assert_separate_stretches_in_one_gps_frame(sub, stats)
+            _assert_the_command_reports_each_stretch(seq, [p for p, f in enumerate(folds) if f != 1], tmp_path, capsys)
+
+
+def _assert_the_command_reports_each_stretch(seq, positions, tmp_path, capsys):
+    from eval.folds import write_subset
+    from scenegen.cli import main
+
+    photos = write_subset(seq, positions, tmp_path / "photos", {}, ground_truth=False)
+    capsys.readouterr()
+    assert main(["gt-real", str(photos), "--by-stretch", "--matching", "exhaustive"]) == 0
+    out = capsys.readouterr().out
+    assert "in 2 stretches reconstructed on their own" in out
+    assert "stretch 0-7: registered" in out and "stretch 15-22: registered" in out
 
 
 def _assert_separate_stretches_in_one_gps_frame(sub, stats):
