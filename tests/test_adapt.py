@@ -51,6 +51,13 @@ def test_adapt_scores_the_frames_ahead_before_and_after_each_update(setup, tmp_p
     assert [u["frames_ahead"] for u in doc["updates"]] == [4, 2]
     for u in doc["updates"]:
         assert 0.0 <= u["before"] <= 1.0 and 0.0 <= u["after"] <= 1.0
+    # "start": the starting checkpoint on the same frames ahead (the figure adapting has to beat)
+    from render.sequence import read_sequence
+    from train.adapt import score
+
+    seq = read_sequence(saved["stream"])
+    assert doc["updates"][0]["start"] == doc["updates"][0]["before"]
+    assert doc["updates"][1]["start"] == score(setup[2], seq, [8, 9])
     # each update starts from the previous one: the second's "before" is the first's model on other frames
     from train.checkpoint import load_checkpoint
 

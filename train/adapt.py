@@ -195,8 +195,9 @@ def run_adapt(cfg: AdaptConfig, log=print, stop_after: int | None = None) -> dic
         subset = seen_frames(seq, seen, out / "seen" / f"update-{k}", "sfm" in cfg.real_supervision)
         current = train_update(cfg, current, subset, out / "updates" / f"update-{k}", resolution)
         after = score(current, seq, ahead)
+        start = before if k == 0 else score(Path(cfg.checkpoint), seq, ahead)   # what not adapting would score
         doc["updates"].append({"update": k, "frames_seen": seen, "frames_ahead": len(ahead), "before": before,
-                               "after": after, "checkpoint": str(current)})
+                               "after": after, "start": start, "checkpoint": str(current)})
         atomic_write_json(doc_path, doc)
         fmt = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
         log(f"update {k + 1}/{len(points)}: {seen} frames seen; delta_1.25 on the next {len(ahead)} "
