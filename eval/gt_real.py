@@ -625,6 +625,15 @@ def _world_similarity(centres: dict, gps: dict, xyz: np.ndarray, opts: GtRealOpt
     return similarity, info, ground
 
 
+def depth_summary(frames: list[FrameGroundTruth]) -> dict:
+    """The sparse depth the frames carry: points per frame, the share of the image, median and percentiles."""
+    valid = np.concatenate([f.depth[f.mask] for f in frames]) if frames else np.zeros(0)
+    return {"depth_pixels_per_frame": float(np.mean([f.n_points for f in frames])) if frames else 0.0,
+            "density": float(np.mean([f.mask.mean() for f in frames])) if frames else 0.0,
+            "depth_median_m": float(np.median(valid)) if valid.size else None,
+            "depth_p5_p50_p95": _percentiles(valid)}
+
+
 def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions, reference: tuple | None = None):
     """Per registered frame (GPS-consistent where there is GPS): pose (aligned, levelled; ENU around reference,
     default the GPS of the lowest frame index), sparse depth and mask; plus statistics. (frames, stats)."""
@@ -642,7 +651,6 @@ def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions, reference
                                   intr, max_depth) for idx in sorted(w2c) if idx not in rejected]
     if gps_info is not None and frames:
         gps_info.update(_written_gps_check(frames, gps, gps_info, opts))
-    valid_depth = np.concatenate([f.depth[f.mask] for f in frames]) if frames else np.zeros(0)
     stats = {
         "frames": len(seq.frames), "registered_frames": len(frames), "sfm_registered_frames": len(w2c),
         "unregistered": [f.index for f in seq.frames if f.index not in w2c], "gps_rejected": sorted(rejected),
@@ -650,13 +658,11 @@ def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions, reference
         "mean_reprojection_error_px": float(recon.compute_mean_reprojection_error()),
         "mean_track_length": float(recon.compute_mean_track_length()),
         "kept_mean_track_length": float(np.mean([recon.points3D[p].track.length() for p in kept])) if kept else 0.0,
-        "depth_pixels_per_frame": float(np.mean([f.n_points for f in frames])) if frames else 0.0,
-        "density": float(np.mean([f.mask.mean() for f in frames])) if frames else 0.0,
+        **depth_summary(frames),
         "projected_reprojection_error_px":
             float(np.nanmean([f.reprojection_error_px for f in frames])) if frames else None,
         "metric_scale": gps_info is not None, "gps": gps_info, "max_depth": max_depth,
-        "depth_median_m": float(np.median(valid_depth)) if valid_depth.size else None,
-        "depth_p5_p50_p95": _percentiles(valid_depth), "ground_plane": ground,
+        "ground_plane": ground,
         "up": None if gps_info is None else ("ground" if ground["levelled"] else "gps"),
     }
     if gps_info is not None and frames:

@@ -13,9 +13,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import numpy as np
-
-from eval.gt_real import GtRealOptions, reconstruct, sequence_gps
+from eval.gt_real import GtRealOptions, depth_summary, reconstruct, sequence_gps
 from render.sequence import Sequence
 from scenegen.errors import UserError
 
@@ -58,14 +56,6 @@ def _reconstruct_stretches(seq: Sequence, workdir: Path, opts: GtRealOptions, lo
     return out
 
 
-def _depth_summary(frames) -> dict:
-    valid = np.concatenate([f.depth[f.mask] for f in frames]) if frames else np.zeros(0)
-    return {"depth_median_m": float(np.median(valid)) if valid.size else None,
-            "depth_p5_p50_p95": [float(v) for v in np.percentile(valid, [5, 50, 95])] if valid.size else None,
-            "depth_pixels_per_frame": float(np.mean([f.n_points for f in frames])) if frames else 0.0,
-            "density": float(np.mean([f.mask.mean() for f in frames])) if frames else 0.0}
-
-
 def ground_truth_by_stretch(seq: Sequence, workdir: Path, opts: GtRealOptions, log=print):
     """Ground truth of every stretch of seq, reconstructed on its own in one ENU frame: (frames, stats) as
     gt_real.reconstruct, with the statistics of each stretch under "stretches". Raises UserError when no stretch
@@ -87,11 +77,12 @@ def ground_truth_by_stretch(seq: Sequence, workdir: Path, opts: GtRealOptions, l
     rejected = sorted({i for _, _, s in parts if s for i in s["gps_rejected"]})
     max_depths = {s["max_depth"] for _, fr, s in parts if s and fr}
     stats = {
-        "frames": len(seq.frames), "registered_frames": len(frames), "sfm_registered_frames": sum(s["sfm_registered_frames"] for _, _, s in parts if s),
+        "frames": len(seq.frames), "registered_frames": len(frames),
+        "sfm_registered_frames": sum(s["sfm_registered_frames"] for _, _, s in parts if s),
         # no ground truth and not for a disagreement with GPS: not registered, or in a stretch left out
         "unregistered": [f.index for f in seq.frames if f.index not in kept and f.index not in rejected],
         "gps_rejected": rejected, "metric_scale": metric, "max_depth": max(max_depths, key=lambda d: d or 0.0),
         "gps_reference_lat_lon_alt": list(reference) if reference else None,
-        **_depth_summary(frames), "by_stretch": True, "stretches": records,
+        **depth_summary(frames), "by_stretch": True, "stretches": records,
     }
     return sorted(frames, key=lambda f: f.index), stats

@@ -48,9 +48,10 @@ class Validator:
     each training sequence; without synthetic frames, the same on the held-out real frames that their own SfM
     supervises (--real-supervision sfm: a reconstruction of the training photos alone, so no test photo
     chooses the checkpoint); where no such frame exists, the photometric loss of held-out triplets (lower is
-    better: it hardly follows depth accuracy, so it is the last resort); else the training loss. A single validation swings with the frames it happens to see, so best.pt
-    is chosen on the mean of the last val_smoothing figures, not on one peak, from the val_smoothing-th
-    validation on (a run with fewer validations keeps its final weights)."""
+    better: it hardly follows depth accuracy, so it is the last resort); else the training loss. A single
+    validation swings with the frames it happens to see, so best.pt is chosen on the mean of the last
+    val_smoothing figures, not on one peak, from the val_smoothing-th validation on (a run with fewer
+    validations keeps its final weights)."""
 
     def __init__(self, data: TripletData, val_sequences: list[Sequence], cfg: TrainConfig, settings: ObjectiveSettings,
                  camera: ModelCamera):
