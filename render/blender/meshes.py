@@ -28,32 +28,43 @@ def smooth_face_flags(vertices: np.ndarray, faces: np.ndarray, max_angle_deg: fl
     return (face_len > 0) & np.all(cos >= np.cos(np.radians(max_angle_deg)), axis=1)
 
 
+def _set_attribute(mesh, name: str, data_type: str, domain: str, values: np.ndarray) -> None:
+    """Write one mesh attribute in bulk, creating it when the mesh lacks it.
+
+    Through ``mesh.attributes`` rather than ``vertices``/``loops``/``polygons``: Blender 5.0 copies an
+    attribute's buffer in one go (0.3 ms for 135k vertices) where the legacy collections convert item by
+    item (25 ms), which made building a 1M-triangle world take 4 s (bench/dataset.py --profile)."""
+    attribute = mesh.attributes.get(name) or mesh.attributes.new(name, data_type, domain)
+    field = {"FLOAT_VECTOR": "vector", "FLOAT2": "vector"}.get(data_type, "value")
+    attribute.data.foreach_set(field, np.ascontiguousarray(values).ravel())
+
+
 def create_mesh_object(scene, obj: MeshObject, material):
-    """One Blender object with obj's exact vertices, faces and per-corner UVs, and material; returns it."""
+    """One Blender object with obj's exact vertices, faces and per-corner UVs, and material; returns it.
+
+    Shading normals of the SceneSpec become free custom normals (the ``custom_normal`` point attribute
+    of Blender 4.5+): stored as the exact vectors, where the older tangent-space encoding rounded them
+    by up to 0.013."""
     import bpy
 
     n_faces = len(obj.faces)
+    corners = obj.faces.astype(np.int32).ravel()
     mesh = bpy.data.meshes.new(obj.name)
     mesh.vertices.add(len(obj.vertices))
-    mesh.vertices.foreach_set("co", obj.vertices.astype(np.float32).ravel())
     mesh.loops.add(3 * n_faces)
-    corners = obj.faces.astype(np.int32).ravel()
-    mesh.loops.foreach_set("vertex_index", corners)
     mesh.polygons.add(n_faces)
+    _set_attribute(mesh, "position", "FLOAT_VECTOR", "POINT", obj.vertices.astype(np.float32))
+    _set_attribute(mesh, ".corner_vert", "INT", "CORNER", corners)
     mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * n_faces, 3, dtype=np.int32))
-    uv_layer = mesh.uv_layers.new(name="UVMap")
-    uv_layer.data.foreach_set("uv", obj.uvs[corners].astype(np.float32).ravel())
+    _set_attribute(mesh, "UVMap", "FLOAT2", "CORNER", obj.uvs[corners].astype(np.float32))
     if obj.normals is not None:
-        # the SceneSpec's shading normals, as custom normals (the facets stay where they are)
-        mesh.polygons.foreach_set("use_smooth", np.ones(n_faces, dtype=bool))
-        mesh.normals_split_custom_set_from_vertices(obj.normals)
+        _set_attribute(mesh, "custom_normal", "FLOAT_VECTOR", "POINT", obj.normals.astype(np.float32))
     else:
-        mesh.polygons.foreach_set("use_smooth", smooth_face_flags(obj.vertices, obj.faces))
+        _set_attribute(mesh, "sharp_face", "BOOLEAN", "FACE", ~smooth_face_flags(obj.vertices, obj.faces))
     if obj.weights is not None:
         from render.blender.materials import BLEND_ATTRIBUTE
 
-        attribute = mesh.attributes.new(BLEND_ATTRIBUTE, "FLOAT", "POINT")
-        attribute.data.foreach_set("value", obj.weights.astype(np.float32))
+        _set_attribute(mesh, BLEND_ATTRIBUTE, "FLOAT", "POINT", obj.weights.astype(np.float32))
     mesh.update()
     mesh.materials.append(material)
     blender_object = bpy.data.objects.new(obj.name, mesh)
