@@ -1,16 +1,22 @@
-"""`scenegen dataset` end to end with Cycles: the tiny plan with 1 and 2 local workers and on Ray started
-locally gives identical files; the manifest contract; rendered variants; reruns; failures retried and
+"""`scenegen dataset` end to end with Cycles: the tiny plan with 1 and 2 local workers, on Ray started
+locally, and with a fresh process per sequence gives identical files; a worker process kept for many
+sequences, and replaced when it dies; the manifest contract; rendered variants; reruns; failures retried and
 reported without stopping the others; the dry run. Tiny worlds, 64x64, one sample."""
 
 import json
+import os
+import signal
 from pathlib import Path
 
 import pytest
 
 from render.dataset import TasksFailed, build_dataset
+from render.dataset.worker import WorkerProcess
 from render.sequence import read_sequence
 from scenegen.cli import main
 from scenegen.dataset.manifest import MANIFEST, file_checksums, sequence_folders
+from scenegen.dataset.plan import load_plan
+from scenegen.dataset.tasks import plan_tasks
 
 pytestmark = [pytest.mark.blender, pytest.mark.slow]
 
@@ -70,6 +76,39 @@ def test_manifest_contract(one_worker):
 def test_two_local_workers_give_identical_files(one_worker, tmp_path):
     manifest = build_dataset(TINY, tmp_path / "two", workers=2, log=lambda line: None)
     assert _checksums(manifest) == _checksums(one_worker[1])
+
+
+def test_a_fresh_process_per_sequence_gives_the_files_of_one_process_for_all(one_worker, tmp_path):
+    # one_worker rendered all 8 sequences (variants included) in one long-lived worker process
+    manifest = build_dataset(TINY, tmp_path / "fresh", workers=2, tasks_per_process=1, log=lambda line: None)
+    assert _checksums(manifest) == _checksums(one_worker[1])
+
+
+def test_a_worker_process_renders_many_sequences_and_a_dead_one_is_replaced(tmp_path):
+    plan = tmp_path / "small.toml"
+    plan.write_text(small_plan([("rural", "forward", 3)]))
+    tasks = plan_tasks(load_plan(plan))
+    root = tmp_path / "ds"
+    worker = WorkerProcess(root, tasks_per_process=2)
+    logs = root / "logs"
+
+    def render(task):
+        return worker.run(task, logs / f"{task.name}.log", logs / f".{task.name}.json")
+
+    assert render(tasks[0])["ok"]
+    first = worker.pid
+    assert first is not None and render(tasks[1])["ok"]
+    assert worker.pid is None                          # its two tasks done, the process was let go
+    (root / tasks[1].path / "cameras.json").unlink()   # so that the next task has something to render
+    assert render(tasks[2])["ok"] and worker.pid not in (None, first)
+    os.kill(worker.pid, signal.SIGKILL)                # e.g. the out-of-memory killer, between two tasks
+    died = render(tasks[1])
+    assert not died["ok"] and "exited with code -9" in died["error"] and worker.pid is None
+    again = render(tasks[1])                           # a fresh process takes over
+    assert again["ok"] and again["result"]["frames_written"] == 2
+    worker.close()
+    for task in tasks:
+        assert (root / task.path / "cameras.json").is_file()
 
 
 def test_ray_local_gives_identical_files(one_worker, tmp_path):

@@ -29,6 +29,9 @@ from scenegen.errors import UserError
 LOGS_DIR = "logs"
 PLAN_COPY = "plan.toml"
 HEARTBEAT_S = 30.0
+# A worker process renders this many sequences before a fresh one takes over: the imports are paid once
+# per 50 sequences instead of once per sequence, and whatever a long-lived Blender accumulates stays bounded.
+TASKS_PER_PROCESS = 50
 _OWN_ENTRIES = {MANIFEST, PLAN_COPY, SEQUENCES_DIR, LOGS_DIR}
 
 
@@ -55,13 +58,15 @@ def check_tasks(plan: Plan, tasks: list[Task], where: str) -> None:
             raise UserError(f"[render] of {where}: {exc}") from None
 
 
-def check_options(workers: int | None, ray_address: str | None, retries: int) -> None:
+def check_options(workers: int | None, ray_address: str | None, retries: int, tasks_per_process: int = 1) -> None:
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be at least 1, got {workers}")
     if workers is not None and ray_address:
         raise UserError("--workers and --ray do not go together: on Ray the cluster's CPUs decide how many run")
     if retries < 0:
         raise UserError(f"--retries must be 0 or more, got {retries}")
+    if tasks_per_process < 1:
+        raise UserError(f"--tasks-per-process must be at least 1, got {tasks_per_process}")
 
 
 def existing_manifest(root: Path, plan: Plan) -> dict | None:
@@ -111,14 +116,15 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def make_executor(root: Path, plan: Plan, workers: int | None, ray_address: str | None):
+def make_executor(root: Path, plan: Plan, workers: int | None, ray_address: str | None,
+                  tasks_per_process: int = TASKS_PER_PROCESS):
     if ray_address:
         from render.dataset.ray_pool import RayPool
 
-        return RayPool(root, ray_address, plan.resources)
+        return RayPool(root, ray_address, plan.resources, tasks_per_process)
     from render.dataset.local_pool import LocalPool
 
-    return LocalPool(root, workers or default_workers())
+    return LocalPool(root, workers or default_workers(), tasks_per_process)
 
 
 class _ManifestWriter:
@@ -199,20 +205,23 @@ def _written_as_planned(root: Path, plan_path: Path, manifest: dict) -> bool:
     return copy.is_file() and copy.read_bytes() == plan_path.read_bytes() and manifest_on_disk_is(root, manifest)
 
 
-def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2, log=print) -> dict:
+def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2, log=print,
+                  tasks_per_process: int = TASKS_PER_PROCESS) -> dict:
     """Render every sequence of the plan at plan_path into out_dir; returns the manifest (dataset.json).
 
     workers: local processes (default: one per core); ray_address: 'local', 'auto' or a cluster address
-    instead of the local pool; retries: how often a failed task is tried again. Raises TasksFailed (a
-    UserError, exit code 1) naming the sequences and seeds that still failed; the rest stays recorded.
+    instead of the local pool; retries: how often a failed task is tried again; tasks_per_process: how
+    many sequences a worker process renders before a fresh one replaces it (1: a process per sequence;
+    the files are the same either way). Raises TasksFailed (a UserError, exit code 1) naming the
+    sequences and seeds that still failed; the rest stays recorded.
     """
-    check_options(workers, ray_address, retries)
+    check_options(workers, ray_address, retries, tasks_per_process)
     plan_path = Path(plan_path)
     plan, tasks, root, manifest, done, todo = checked_state(plan_path, out_dir)
     progress = Progress(len(tasks), sum(t.frames for t in tasks), log, len(done),
                         sum(t.frames for t in tasks if t.name in done))
     # The executor first: a Ray cluster that is not there, or too small for one task, stops the run here.
-    executor = make_executor(root, plan, workers, ray_address) if todo else None
+    executor = make_executor(root, plan, workers, ray_address, tasks_per_process) if todo else None
     if not todo and _written_as_planned(root, plan_path, manifest):
         # nothing to write, so no lock: runs that only need a finished dataset (two trainings of one plan) share it
         log(f"[dataset] {root}: all {len(tasks)} sequences are complete; nothing to do")

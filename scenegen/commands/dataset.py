@@ -18,6 +18,9 @@ def add_arguments(parser) -> None:
                              "every node sees")
     parser.add_argument("--retries", type=int, default=2, metavar="N",
                         help="how often a failed sequence is tried again before it is reported (default: 2)")
+    parser.add_argument("--tasks-per-process", type=int, default=None, metavar="N",
+                        help="sequences a worker process renders one after another before a fresh process takes "
+                             "over (default: 50; 1 starts a process per sequence); the files are the same")
     parser.add_argument("--dry-run", action="store_true",
                         help="print the task list and a time estimate from a quick calibration render; write nothing")
 
@@ -33,7 +36,8 @@ def run(args) -> int:
         dry_run(args.plan, args.out, workers=args.workers, ray_address=args.ray_address, log=_log)
         return 0
     from render.dataset import build_dataset
+    from render.dataset.build import TASKS_PER_PROCESS
 
     build_dataset(args.plan, args.out, workers=args.workers, ray_address=args.ray_address, retries=args.retries,
-                  log=_log)
+                  log=_log, tasks_per_process=TASKS_PER_PROCESS if args.tasks_per_process is None else args.tasks_per_process)
     return 0
