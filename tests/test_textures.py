@@ -59,3 +59,15 @@ def test_windows_have_glass_and_wall():
                  params={"cols": 4, "rows": 4, "width": 0.5, "height": 0.55, "lit": 0.0})
     lum = bake_texture(m, 128).mean(axis=2)
     assert (lum < 0.3).mean() > 0.1 and (lum > 0.5).mean() > 0.3
+
+
+def test_value_noise_on_an_image_grid_is_bit_identical_to_the_per_pixel_noise():
+    from scenegen.worlds.noise import value_noise
+
+    lattice = np.random.default_rng(3).random((12, 12))
+    c = (np.arange(96) + 0.5) / 96 * 12 * 1.7          # beyond one period: the wrap is exercised
+    u, v = np.meshgrid(c, c[::-1] * 0.8)
+    on_grid = value_noise(lattice, u, v)
+    per_pixel = value_noise(lattice, u.ravel(), v.ravel()).reshape(u.shape)   # 1-D: never the grid path
+    assert np.array_equal(on_grid, per_pixel)
+    assert np.array_equal(value_noise(lattice, v, u), value_noise(lattice, v.ravel(), u.ravel()).reshape(u.shape))
