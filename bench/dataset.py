@@ -1,5 +1,6 @@
 """Benchmark of `scenegen dataset`: throughput of the tiny plan with 1 and 2 workers, locally and on Ray
-started locally, the parallel efficiency, and the memory of one worker over a long sequence.
+started locally, the parallel efficiency, short flights against one long one, and the memory of one
+worker over a long sequence and over many sequences.
 
 Throughput is frames per wall second of a whole run (process starts, world building and Ray's start
 included), into a fresh folder each time. Parallel efficiency = time with one worker / (2 x time with
@@ -8,8 +9,14 @@ time. The memory run renders one sequence of ``--memory-frames`` frames at 192x9
 and samples its resident memory as the frames appear. The load average before each run tells whether
 the machine was shared.
 
-    .venv/bin/python bench/dataset.py                          # everything (about 10 minutes on 2 cores)
+    .venv/bin/python bench/dataset.py                          # everything (about 25 minutes on 2 cores)
     .venv/bin/python bench/dataset.py --no-memory --repeat 2
+    .venv/bin/python bench/dataset.py --only short-long --tasks-per-process 1    # as every task was a fresh process
+
+"Short against long" renders 24 sequences of 6 frames (default worlds, 192x96, 8 samples, every scene kind
+with every trajectory kind) on 2 workers and one sequence of 144 frames of the same settings on 1: the
+ratio of their times is what starting a world costs. "Many sequences" renders 100 sequences of 2 frames
+(tiny worlds) in one long-lived worker and samples its resident memory after each.
 """
 
 from __future__ import annotations
@@ -39,19 +46,47 @@ scene = "rural"
 trajectory = "orbit"
 count = 1
 """
+SHORT_FLIGHTS = """
+seeds = [5000, 5100]
+frames = {frames}
+[render]
+resolution = "192x96"
+samples = 8
+""" + "".join(f"[[groups]]\nscene = \"{scene}\"\ntrajectory = \"{flight}\"\ncount = {{count}}\n"
+              for scene in ("rural", "urban") for flight in ("orbit", "forward", "flyover"))
+MANY_SEQUENCES = """
+seeds = [300, 400]
+frames = 2
+[render]
+resolution = "64x48"
+samples = 1
+texture_size = 32
+[world]
+size_m = 400.0
+rural_grid_m = 5.0
+urban_grid_m = 8.0
+[[groups]]
+scene = "rural"
+trajectory = "forward"
+count = 50
+[[groups]]
+scene = "urban"
+trajectory = "orbit"
+count = 50
+"""
 
 
 def _load() -> str:
     return "/".join(f"{v:.1f}" for v in os.getloadavg())
 
 
-def throughput(plan: Path, workers: int | None, ray: bool, tmp: Path) -> dict:
+def throughput(plan: Path, workers: int | None, ray: bool, tmp: Path, **options) -> dict:
     from render.dataset import build_dataset
 
     load = _load()
     start = time.perf_counter()
     manifest = build_dataset(plan, tmp / f"run-{time.time_ns()}", workers=workers,
-                             ray_address="local" if ray else None, log=lambda line: None)
+                             ray_address="local" if ray else None, log=lambda line: None, **options)
     wall = time.perf_counter() - start
     frames = sum(e["frames"] for e in manifest["sequences"])
     return {"wall_s": wall, "frames": frames, "fps": frames / wall, "load_before": load}
@@ -90,6 +125,41 @@ def memory(frames: int, tmp: Path) -> dict:
     return samples
 
 
+def memory_over_sequences(tmp: Path, tasks_per_process: int) -> dict[int, float]:
+    """Resident memory of one long-lived worker after each of MANY_SEQUENCES' 100 sequences: {done: MB}."""
+    from render.dataset.worker import worker_processes
+
+    plan = tmp / "many.toml"
+    plan.write_text(MANY_SEQUENCES)
+    out = tmp / "many"
+    proc = subprocess.Popen([sys.executable, "-m", "scenegen", "dataset", "--plan", str(plan), "--out", str(out),
+                             "--workers", "1", "--tasks-per-process", str(tasks_per_process)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    samples: dict[int, float] = {}
+    while proc.poll() is None:
+        done = len(list((out / "sequences").glob("*/cameras.json"))) if (out / "sequences").is_dir() else 0
+        pid = next(iter(worker_processes(out)), None)
+        rss = _rss_mb(pid) if pid else None
+        if rss is not None and done:
+            samples[done] = max(samples.get(done, 0.0), rss)
+        time.sleep(0.2)
+    if proc.returncode != 0:
+        raise SystemExit(f"the many-sequences run failed (exit {proc.returncode}); see {out / 'logs'}")
+    return samples
+
+
+def short_against_long(tmp: Path, **options) -> None:
+    short, long = tmp / "short.toml", tmp / "long.toml"
+    short.write_text(SHORT_FLIGHTS.format(frames=6, count=4))
+    long.write_text(SHORT_FLIGHTS.format(frames=144, count=1).split("[[groups]]")[0]
+                    + "[[groups]]\nscene = \"rural\"\ntrajectory = \"orbit\"\ncount = 1\n")
+    a = throughput(short, 2, False, tmp, **options)
+    b = throughput(long, 1, False, tmp, **options)
+    print(f"\nshort against long: 24 sequences x 6 frames on 2 workers {a['wall_s']:.1f} s "
+          f"({a['fps']:.2f} frames/s, load {a['load_before']}); one 144-frame sequence on 1 worker "
+          f"{b['wall_s']:.1f} s ({b['fps']:.2f} frames/s, load {b['load_before']}); ratio {a['wall_s'] / b['wall_s']:.2f}")
+
+
 def _growth(samples: dict[int, float], after: int = 50) -> tuple[float, float, float]:
     base = next(v for k, v in sorted(samples.items()) if k >= after)
     later = [v for k, v in samples.items() if k >= after]
@@ -101,7 +171,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="runs per configuration (the fastest is kept)")
     parser.add_argument("--no-memory", action="store_true")
     parser.add_argument("--memory-frames", type=int, default=1000)
+    parser.add_argument("--only", choices=["throughput", "short-long", "memory", "many"], action="append",
+                        help="run only these parts (repeatable; default: all)")
+    parser.add_argument("--tasks-per-process", type=int, default=None,
+                        help="sequences per worker process (default: scenegen dataset's; 1: a fresh process each)")
     args = parser.parse_args()
+    parts = set(args.only or ["throughput", "short-long", "memory", "many"]) - ({"memory"} if args.no_memory else set())
+    options = {} if args.tasks_per_process is None else {"tasks_per_process": args.tasks_per_process}
     with tempfile.TemporaryDirectory(prefix="bench-dataset-") as name:
         tmp = Path(name)
         one_at_a_time = tmp / "tiny-ray-1.toml"
@@ -109,16 +185,26 @@ def main() -> None:
         configs = [("local", 1, TINY, 1, False), ("local", 2, TINY, 2, False),
                    ("Ray local", 1, one_at_a_time, None, True), ("Ray local", 2, TINY, None, True)]
         rows = {}
-        for where, n, plan, workers, ray in configs:
-            runs = [throughput(plan, workers, ray, tmp) for _ in range(args.repeat)]
+        for where, n, plan, workers, ray in configs if "throughput" in parts else []:
+            runs = [throughput(plan, workers, ray, tmp, **options) for _ in range(args.repeat)]
             rows[(where, n)] = min(runs, key=lambda r: r["wall_s"])
-        print("| executor | workers | sequences x frames | wall s | frames/s | parallel efficiency | load before |")
-        print("|---|---|---|---|---|---|---|")
+        if rows:
+            print("| executor | workers | sequences x frames | wall s | frames/s | parallel efficiency | load before |")
+            print("|---|---|---|---|---|---|---|")
         for (where, n), r in rows.items():
             eff = rows[(where, 1)]["wall_s"] / (2 * r["wall_s"]) if n == 2 else None
             print(f"| {where} | {n} | {r['frames']} frames | {r['wall_s']:.1f} | {r['fps']:.2f} | "
                   f"{'' if eff is None else f'{eff:.2f}'} | {r['load_before']} |")
-        if not args.no_memory:
+        if "short-long" in parts:
+            short_against_long(tmp, **options)
+        if "many" in parts:
+            per = memory_over_sequences(tmp, args.tasks_per_process or 100)
+            after5 = next(v for k, v in sorted(per.items()) if k >= 5)
+            later = max(v for k, v in per.items() if k >= 5)
+            print(f"\nmemory of one long-lived worker over {max(per)} sequences: {after5:.0f} MB after 5, peak "
+                  f"{later:.0f} MB after them, growth {(later - after5) / after5:+.1%}; by sequences done:",
+                  json.dumps({k: round(v) for k, v in sorted(per.items()) if k in (1, 5, 10, 25, 50, 75, 100)}))
+        if "memory" in parts:
             samples = memory(args.memory_frames, tmp)
             base, peak, growth = _growth(samples)
             ordered = sorted(samples.items())

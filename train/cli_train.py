@@ -6,13 +6,14 @@ import dataclasses
 
 from scenegen.config import add_dataclass_arguments, load_toml, resolve_config
 from train.config import HELP_TEXTS, TrainConfig, apply_preset
+from train.precision import PRECISIONS
 
 HELP = "train the self-supervised depth network"
 
 
 def add_arguments(parser) -> None:
     add_dataclass_arguments(parser, TrainConfig, help_texts=HELP_TEXTS,
-                            choices={"device": ["auto", "cpu", "cuda"], "precision": ["fp32", "bf16"]})
+                            choices={"device": ["auto", "cpu", "cuda"], "precision": list(PRECISIONS)})
 
 
 def config_from_args(args) -> TrainConfig:

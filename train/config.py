@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from scenegen.errors import UserError
 from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
+from train.precision import PRECISIONS
 from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
@@ -36,7 +37,7 @@ class TrainConfig:
     init: str = ""                    # checkpoint whose weights start the run (fine-tuning)
     resume: bool = False              # continue --out from its last.pt, exactly
     device: str = "auto"
-    precision: str = "fp32"           # fp32, or bf16: the network's forward and backward under bfloat16 autocast
+    precision: str = "fp32"           # fp32, bf16 (the network under bfloat16 autocast), or auto (train/precision.py)
     seed: int = 0
     lr: float = 2e-4
     beta1: float = 0.9
@@ -129,8 +130,8 @@ HELP_TEXTS = {
     "pose_input": "pair (reference + one matching image per pose), triplet (all three frames, the paper's) or auto "
                   "(pair; with --init the checkpoint's)",
     "val_smoothing": "best.pt is kept where the mean of the last this-many validation figures is best",
-    "precision": "fp32, or bf16 (network under bfloat16 autocast; warp and losses stay fp32; 1.4x faster on "
-                 "CPUs with AVX512-BF16, see BENCHMARKS.md)",
+    "precision": "fp32, bf16 (network under bfloat16 autocast; warp and losses stay fp32; 1.1-1.6x faster on "
+                 "CPUs with AVX512-BF16, ~10x slower on CPUs without it) or auto (bf16 where the hardware has it)",
 }
 
 
@@ -202,8 +203,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError("--batch-size and --epochs must be at least 1, --max-steps and --frame-offset at least 0")
     if cfg.device not in ("auto", "cpu", "cuda"):
         raise UserError(f"--device {cfg.device} is not one of auto, cpu, cuda")
-    if cfg.precision not in ("fp32", "bf16"):
-        raise UserError(f"--precision {cfg.precision} is not one of fp32, bf16")
+    if cfg.precision not in PRECISIONS:
+        raise UserError(f"--precision {cfg.precision} is not one of {', '.join(PRECISIONS)}")
     if cfg.supervision not in SUPERVISION_MODES:
         raise UserError(f"--supervision {cfg.supervision} is not one of {', '.join(SUPERVISION_MODES)}")
     if cfg.depth_output not in ("auto",) + DEPTH_OUTPUTS:
