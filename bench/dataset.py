@@ -16,7 +16,9 @@ the machine was shared.
 "Short against long" renders 24 sequences of 6 frames (default worlds, 192x96, 8 samples, every scene kind
 with every trajectory kind) on 2 workers and one sequence of 144 frames of the same settings on 1: the
 ratio of their times is what starting a world costs. "Many sequences" renders 100 sequences of 2 frames
-(tiny worlds) in one long-lived worker and samples its resident memory after each.
+(tiny rural worlds) in one long-lived worker and samples its resident memory while each renders: the peak
+of a sequence follows its world's size, so growth compares the median peak of sequences 91-100 with that
+of sequences 5-14.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 # Run as a script, this file's folder comes first on sys.path and its name would hide the render package.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
@@ -68,11 +72,7 @@ urban_grid_m = 8.0
 [[groups]]
 scene = "rural"
 trajectory = "forward"
-count = 50
-[[groups]]
-scene = "urban"
-trajectory = "orbit"
-count = 50
+count = 100
 """
 
 
@@ -199,10 +199,11 @@ def main() -> None:
             short_against_long(tmp, **options)
         if "many" in parts:
             per = memory_over_sequences(tmp, args.tasks_per_process or 100)
-            after5 = next(v for k, v in sorted(per.items()) if k >= 5)
-            later = max(v for k, v in per.items() if k >= 5)
-            print(f"\nmemory of one long-lived worker over {max(per)} sequences: {after5:.0f} MB after 5, peak "
-                  f"{later:.0f} MB after them, growth {(later - after5) / after5:+.1%}; by sequences done:",
+            early = float(np.median([v for k, v in per.items() if 5 <= k <= 14]))
+            late = float(np.median([v for k, v in per.items() if k >= 91]))
+            print(f"\nmemory of one long-lived worker over {max(per)} sequences: median peak {early:.0f} MB over "
+                  f"sequences 5-14, {late:.0f} MB over 91-100 (growth {(late - early) / early:+.1%}), highest "
+                  f"{max(per.values()):.0f} MB; by sequences done:",
                   json.dumps({k: round(v) for k, v in sorted(per.items()) if k in (1, 5, 10, 25, 50, 75, 100)}))
         if "memory" in parts:
             samples = memory(args.memory_frames, tmp)

@@ -1,13 +1,15 @@
-"""Benchmark: triplets/s of a full training step (augment, forward, warp, loss, backward, Adam step) at 192x96 and
-384x224, on the CPU (and CUDA when present), and depth inference images/s at 384x224 by several paths.
+"""Benchmark: triplets/s of a full training step with `--supervision depth` (batch, augment, forward, depth loss,
+warp and photometric loss, backward, Adam step) at 192x96 and 384x224, on the CPU (and CUDA when present), the
+milliseconds of each of those parts (under torch.profiler, whose own cost makes them add up to more than a step), and depth inference images/s at 384x224 by several paths.
 
 Run: .venv/bin/python bench/train.py [--steps 6] [--batch-size 4] [--threads 2] [--skip-train] [--skip-infer]
-          [--checkpoint best.pt]
+          [--checkpoint best.pt] [--precisions fp32,bf16]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -28,18 +30,47 @@ from train.objective import ObjectiveSettings, training_loss
 ROUNDS = 3  # timed rounds per training measurement: the best and the mean are printed (the machine is shared)
 
 
+def _parts(step, device: str, rounds: int) -> dict[str, float]:
+    """Milliseconds per step of each part, from `rounds` steps under torch.profiler: the objective's own
+    record_function labels (train/objective.py) for the forward parts, the profiler's autograd and optimizer
+    events for the backward and the Adam step, and the batch assembly by the clock."""
+    from torch.profiler import ProfilerActivity, profile
+
+    activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device == "cuda" else [])
+    with profile(activities=activities) as prof:
+        for _ in range(rounds):
+            step()
+    totals = {}
+    for event in prof.key_averages():
+        name = event.key
+        if name.startswith("objective: ") or name.startswith("Optimizer.step") or name == "batch":
+            part = name.removeprefix("objective: ").split("#")[0]
+        elif name.startswith("autograd::engine::evaluate_function"):
+            part = "backward"
+        else:
+            continue
+        totals[part] = totals.get(part, 0.0) + event.cpu_time_total / 1000.0 / rounds
+    return totals
+
+
 def bench_train(seq: Path, width: int, height: int, batch: int, steps: int, device: str,
-                bf16: bool = False) -> tuple[float, float]:
+                bf16: bool = False, fused_adam: bool = True) -> tuple[float, float, dict[str, float]]:
+    """(best triplets/s, mean triplets/s, ms per step of each part) of a training step with depth supervision."""
+    from torch.profiler import record_function
+
     src = open_folder(str(seq), width, height, 1, 0.03, 0.0, False)
-    data = TripletData([src], [], None, 0, AugmentSettings())
+    src.supervised = True
+    data = TripletData([src], [], None, 0, AugmentSettings(), supervised=True)
     model = DepthPoseModel().to(device).train()
-    opt = torch.optim.Adam(model.parameters(), lr=2e-4)
+    opt = torch.optim.Adam(model.parameters(), lr=2e-4, fused=fused_adam)     # fused: as train/trainer.py
+    settings = ObjectiveSettings(bf16=bf16, supervision="depth")
     items = data.epoch_items(0)
     items = (items * (batch // max(len(items), 1) + 1))[:batch]
 
     def step():
-        b = data.batch(0, range(batch), items)
-        loss = training_loss(model, b, ObjectiveSettings(bf16=bf16), device)["loss"]
+        with record_function("batch"):
+            b = data.batch(0, range(batch), items)
+        loss = training_loss(model, b, settings, device)["loss"]
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -54,7 +85,7 @@ def bench_train(seq: Path, width: int, height: int, batch: int, steps: int, devi
         for _ in range(steps):
             step()
         rates.append(batch * steps / (time.perf_counter() - t))
-    return max(rates), sum(rates) / len(rates)
+    return max(rates), sum(rates) / len(rates), _parts(step, device, steps)
 
 
 def _rate(fn, n: int) -> float:
@@ -141,19 +172,27 @@ def main() -> None:
     parser.add_argument("--skip-train", action="store_true")
     parser.add_argument("--skip-infer", action="store_true")
     parser.add_argument("--checkpoint", help="trained weights for the inference paths (their accuracy is compared)")
+    parser.add_argument("--loop-adam", action="store_true",
+                        help="Adam's loop over the parameters instead of the fused step train/trainer.py uses (before)")
+    parser.add_argument("--precisions", default="fp32,bf16",
+                        help="training precisions to measure (bf16 is ~10x slower on CPUs without AVX512-BF16)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, cuda {torch.cuda.is_available()}")
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, cuda {torch.cuda.is_available()}, "
+          f"CPU bf16 native {bool(torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())}, "
+          f"load {'/'.join(f'{v:.1f}' for v in os.getloadavg())}")
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
     if not args.skip_train:
         with tempfile.TemporaryDirectory() as tmp:
             for w, h in ((192, 96), (384, 224)):
                 seq = write_analytic_sequence(Path(tmp) / f"s{w}", width=w, height=h, frames=5)
                 for dev in devices:
-                    for precision in ("fp32", "bf16"):
-                        best, mean = bench_train(seq, w, h, args.batch_size, args.steps, dev, precision == "bf16")
-                        print(f"train step {w}x{h} {dev} {precision} batch {args.batch_size}: {best:.2f} triplets/s "
-                              f"(best of {ROUNDS} rounds of {args.steps} steps; mean {mean:.2f})")
+                    for precision in args.precisions.split(","):
+                        best, mean, parts = bench_train(seq, w, h, args.batch_size, args.steps, dev, precision == "bf16",
+                                                        fused_adam=not args.loop_adam)
+                        print(f"train step {w}x{h} {dev} {precision} batch {args.batch_size}, supervision depth: "
+                              f"{best:.2f} triplets/s (best of {ROUNDS} rounds of {args.steps} steps; mean {mean:.2f}); "
+                              f"ms per step: " + ", ".join(f"{k} {v:.0f}" for k, v in parts.items()))
     if not args.skip_infer:
         for name, (rate, accuracy) in bench_inference(384, 224, args.infer_n, args.threads, args.checkpoint).items():
             print(f"inference 384x224 {name}: {rate:.1f} images/s" + (f"  ({accuracy})" if accuracy else ""))

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
+from torch.profiler import record_function
 
 from train.augment import augment_depth, augment_triplets, flip_relative_poses
 from train.losses import masked_mean, min_reprojection, photometric_error, smoothness
@@ -42,14 +43,16 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
       warp (so the photometric term has exact motion and metric scale), and a pose loss that teaches the pose
       head metric motion for the triplets whose poses are unknown (real), weighted by pose_weight.
     """
-    images = batch["images"].to(device).float() / 255.0
-    K = batch["K"].to(device)
-    params = batch["params"].to(device) if augment else None
-    if augment:
-        clean, net_input, K = augment_triplets(images, K, params)
-    else:
-        clean, net_input = images, images
-    with torch.autocast(torch.device(device).type, dtype=torch.bfloat16, enabled=settings.bf16):
+    with record_function("objective: batch to device and augment"):
+        images = batch["images"].to(device).float() / 255.0
+        K = batch["K"].to(device)
+        params = batch["params"].to(device) if augment else None
+        if augment:
+            clean, net_input, K = augment_triplets(images, K, params)
+        else:
+            clean, net_input = images, images
+    with record_function("objective: network"), \
+            torch.autocast(torch.device(device).type, dtype=torch.bfloat16, enabled=settings.bf16):
         outputs, poses = model(net_input)
     outputs, poses = [d.float() for d in outputs], [p.float() for p in poses]
     core = getattr(model, "module", model)
@@ -59,26 +62,37 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
     losses = {"depth": zero, "pose": zero}
     warp_poses = poses
     if "supervised" in batch:      # supervision from exact synthetic depth, or from the real frames' own SfM
-        known = batch["supervised"].to(device)
-        poses_known = batch.get("poses_known", batch["supervised"]).to(device)
-        gt_depth, gt_valid, gt_poses = known_targets(batch, params, device)
-        gt_valid = gt_valid & known[:, None, None, None]
-        lam = METRIC_LAMBDA if settings.supervision == "depth+pose" else SCALE_INVARIANT_LAMBDA
-        S = len(outputs)
-        if settings.depth_loss == "ssi":
-            per_scale = [ssi_loss(d, gt_depth, gt_valid) for d in depth.view(S, B, 1, H, W)]
-        else:
-            per_scale = [log_depth_loss(d, gt_depth, gt_valid, lam) for d in depth.view(S, B, 1, H, W)]
-        losses["depth"] = torch.stack(per_scale).mean()
-        if settings.supervision == "depth+pose" and bool(poses_known.any()):
-            warp_poses = [torch.where(poses_known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
-            losses["pose"] = pose_loss(torch.cat([p[poses_known] for p in poses]),
-                                       torch.cat([g[poses_known] for g in gt_poses]))
-    photometric, smooth = reprojection_objective(depth, smoothness_maps(outputs, core), warp_poses, clean, K,
-                                                 settings.ssim_alpha)
+        with record_function("objective: depth and pose losses"):
+            warp_poses = _supervised_losses(batch, params, depth, poses, settings, device, losses)
+    with record_function("objective: warp and photometric loss"):
+        photometric, smooth = reprojection_objective(depth, smoothness_maps(outputs, core), warp_poses, clean, K,
+                                                     settings.ssim_alpha)
     loss = (photometric + settings.smoothness * smooth + settings.depth_weight * losses["depth"]
             + settings.pose_weight * losses["pose"])
     return {"loss": loss, "photometric": photometric, "smoothness": smooth, **losses}
+
+
+def _supervised_losses(batch: dict, params, depth: torch.Tensor, poses: list, settings: ObjectiveSettings, device,
+                       losses: dict) -> list:
+    """Fill losses["depth"] (and "pose") for the supervised triplets of batch; returns the poses the warp uses
+    (the known ones in place of the pose head's under depth+pose)."""
+    known = batch["supervised"].to(device)
+    poses_known = batch.get("poses_known", batch["supervised"]).to(device)
+    gt_depth, gt_valid, gt_poses = known_targets(batch, params, device)
+    gt_valid = gt_valid & known[:, None, None, None]
+    lam = METRIC_LAMBDA if settings.supervision == "depth+pose" else SCALE_INVARIANT_LAMBDA
+    B, _, H, W = gt_depth.shape
+    S = depth.shape[0] // B
+    if settings.depth_loss == "ssi":
+        per_scale = [ssi_loss(d, gt_depth, gt_valid) for d in depth.view(S, B, 1, H, W)]
+    else:
+        per_scale = [log_depth_loss(d, gt_depth, gt_valid, lam) for d in depth.view(S, B, 1, H, W)]
+    losses["depth"] = torch.stack(per_scale).mean()
+    if settings.supervision == "depth+pose" and bool(poses_known.any()):
+        losses["pose"] = pose_loss(torch.cat([p[poses_known] for p in poses]),
+                                   torch.cat([g[poses_known] for g in gt_poses]))
+        return [torch.where(poses_known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
+    return poses
 
 
 def known_targets(batch: dict, params: torch.Tensor | None, device) -> tuple[torch.Tensor, torch.Tensor, list]:

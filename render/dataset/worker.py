@@ -17,6 +17,7 @@ of them (bounding whatever a long-lived Blender accumulates) or when it died.
 from __future__ import annotations
 
 import ctypes
+import gc
 import json
 import os
 import signal
@@ -163,6 +164,16 @@ def _output_to(log_path: str) -> None:
     os.close(fd)
 
 
+def _release_memory() -> None:
+    """Hand the memory the last world freed back to the system (glibc keeps freed heap pages otherwise), so
+    that a long-lived worker stays at the size of one world rather than of the largest so far."""
+    gc.collect()
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):      # not glibc: nothing to do
+        pass
+
+
 def serve(root: Path, requests, answers) -> None:
     """Render every request read from requests, answering one line on answers after each."""
     for line in requests:
@@ -174,6 +185,7 @@ def serve(root: Path, requests, answers) -> None:
         except UserError as exc:
             outcome = {"ok": False, "error": str(exc)}
         atomic_write_json(Path(request["result"]), outcome)
+        _release_memory()
         answers.write("done\n")
         answers.flush()
 
