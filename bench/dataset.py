@@ -39,41 +39,26 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "plans" / "tiny.toml"
-MEMORY_PLAN = """
-seeds = [7, 8]
-frames = {frames}
-[render]
-resolution = "192x96"
-samples = 2
-[[groups]]
-scene = "rural"
-trajectory = "orbit"
-count = 1
-"""
-SHORT_FLIGHTS = """
-seeds = [5000, 5100]
-frames = {frames}
-[render]
-resolution = "192x96"
-samples = 8
-""" + "".join(f"[[groups]]\nscene = \"{scene}\"\ntrajectory = \"{flight}\"\ncount = {{count}}\n"
-              for scene in ("rural", "urban") for flight in ("orbit", "forward", "flyover"))
-MANY_SEQUENCES = """
-seeds = [300, 400]
-frames = 2
-[render]
-resolution = "64x48"
-samples = 1
-texture_size = 32
-[world]
-size_m = 400.0
-rural_grid_m = 5.0
-urban_grid_m = 8.0
-[[groups]]
-scene = "rural"
-trajectory = "forward"
-count = 100
-"""
+TINY_WORLD = {"size_m": 400.0, "rural_grid_m": 5.0, "urban_grid_m": 8.0}
+EVERY_KIND = [(scene, flight) for scene in ("rural", "urban") for flight in ("orbit", "forward", "flyover")]
+
+
+def plan_text(first_seed: int, frames: int, render: dict, groups: list[tuple[str, str]], count: int,
+              world: dict | None = None) -> str:
+    """A dataset plan (TOML) of `count` worlds of each (scene, trajectory) group."""
+    def table(name: str, values: dict) -> str:
+        return f"[{name}]\n" + "".join(f"{k} = {v!r}\n".replace("'", '"') for k, v in values.items())
+
+    return (f"seeds = [{first_seed}, {first_seed + 1000}]\nframes = {frames}\n" + table("render", render)
+            + (table("world", world) if world else "")
+            + "".join(f'[[groups]]\nscene = "{s}"\ntrajectory = "{t}"\ncount = {count}\n' for s, t in groups))
+
+
+MEMORY_PLAN = plan_text(7, 1000, {"resolution": "192x96", "samples": 2}, [("rural", "orbit")], 1)
+SHORT_FLIGHTS = plan_text(5000, 6, {"resolution": "192x96", "samples": 8}, EVERY_KIND, 4)
+LONG_FLIGHT = plan_text(5000, 144, {"resolution": "192x96", "samples": 8}, [("rural", "orbit")], 1)
+MANY_SEQUENCES = plan_text(300, 2, {"resolution": "64x48", "samples": 1, "texture_size": 32}, [("rural", "forward")],
+                           100, TINY_WORLD)
 
 
 def _load() -> str:
@@ -107,7 +92,7 @@ def memory(frames: int, tmp: Path) -> dict:
     from render.dataset.worker import worker_processes
 
     plan = tmp / "memory.toml"
-    plan.write_text(MEMORY_PLAN.format(frames=frames))
+    plan.write_text(MEMORY_PLAN.replace("frames = 1000", f"frames = {frames}"))
     out = tmp / "memory"
     proc = subprocess.Popen([sys.executable, "-m", "scenegen", "dataset", "--plan", str(plan), "--out", str(out),
                              "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
@@ -150,9 +135,8 @@ def memory_over_sequences(tmp: Path, tasks_per_process: int) -> dict[int, float]
 
 def short_against_long(tmp: Path, **options) -> None:
     short, long = tmp / "short.toml", tmp / "long.toml"
-    short.write_text(SHORT_FLIGHTS.format(frames=6, count=4))
-    long.write_text(SHORT_FLIGHTS.format(frames=144, count=1).split("[[groups]]")[0]
-                    + "[[groups]]\nscene = \"rural\"\ntrajectory = \"orbit\"\ncount = 1\n")
+    short.write_text(SHORT_FLIGHTS)
+    long.write_text(LONG_FLIGHT)
     a = throughput(short, 2, False, tmp, **options)
     b = throughput(long, 1, False, tmp, **options)
     print(f"\nshort against long: 24 sequences x 6 frames on 2 workers {a['wall_s']:.1f} s "
