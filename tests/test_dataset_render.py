@@ -182,4 +182,5 @@ def test_dry_run_lists_tasks_and_estimates_time_without_writing(tmp_path, capsys
     err = capsys.readouterr().err
     assert "urban-flyover-000040" in err and "urban-flyover-000041" in err
     assert "s per frame" in err and "estimate: 2 sequences, 4 frames" in err and "2 local workers" in err
+    assert "starting a worker process:" in err and "2 of them" in err
     assert not out.exists()

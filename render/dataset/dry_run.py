@@ -1,10 +1,11 @@
 """`scenegen dataset --dry-run`: the task list, and a time estimate from a quick calibration render.
 
-The calibration renders one short sequence per scene kind of the plan, at the plan's settings, in a
-fresh worker process exactly as a task would (into a temporary folder, so --out stays untouched).
-A sequence costs a fixed part (starting the process, building the world, loading it into the engine)
-plus a part per frame; the frame files' times give the per-frame part, the rest of the wall time the
-fixed part.
+The calibration renders one short sequence per scene kind of the plan, at the plan's settings, in one
+worker process exactly as tasks are rendered (into a temporary folder, so --out stays untouched): the
+first scene kind twice, so that the worker's start (Python, bpy and the project imported, paid once per
+worker process) is told apart from what every sequence costs. A sequence costs a fixed part (building
+the world, loading it into the engine) plus a part per frame; the frame files' times give the per-frame
+part, the rest of the wall time the fixed part.
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from render.dataset.build import check_options, checked_state, default_workers
+from render.dataset.build import TASKS_PER_PROCESS, check_options, checked_state, default_workers
 from render.dataset.progress import clock
-from render.dataset.worker import launch
+from render.dataset.worker import WorkerProcess
 from scenegen.dataset.splits import SPLITS
 from scenegen.dataset.tasks import Task
 from scenegen.errors import UserError
@@ -26,19 +27,37 @@ from scenegen.errors import UserError
 CALIBRATION_FRAMES = 4
 
 
-def calibrate(task: Task) -> tuple[float, float]:
-    """(fixed seconds per sequence, seconds per frame) from rendering a short version of task."""
-    short = dataclasses.replace(task, name=f"calibration-{task.scene}", frames=CALIBRATION_FRAMES)
-    with tempfile.TemporaryDirectory(prefix="scenegen-calibration-") as tmp:
-        root = Path(tmp)
-        start = time.perf_counter()
-        outcome = launch(root, short, root / "calibration.log", root / ".result.json")
-        wall = time.perf_counter() - start
-        if not outcome.get("ok"):
-            raise UserError(f"the calibration render of {task.name} (seed {task.seed}) failed: {outcome.get('error')}")
-        stamps = sorted(p.stat().st_mtime for p in (root / short.path / "rgb").glob("*.png"))
+def _short_render(worker: WorkerProcess, root: Path, task: Task, name: str) -> tuple[float, float]:
+    """(fixed seconds, seconds per frame) of a CALIBRATION_FRAMES-frame version of task rendered by worker."""
+    short = dataclasses.replace(task, name=name, frames=CALIBRATION_FRAMES)
+    start = time.perf_counter()
+    outcome = worker.run(short, root / f"{name}.log", root / f".{name}.json")
+    wall = time.perf_counter() - start
+    if not outcome.get("ok"):
+        raise UserError(f"the calibration render of {task.name} (seed {task.seed}) failed: {outcome.get('error')}")
+    stamps = sorted(p.stat().st_mtime for p in (root / short.path / "rgb").glob("*.png"))
     per_frame = float(np.median(np.diff(stamps))) if len(stamps) > 1 else wall / CALIBRATION_FRAMES
     return max(wall - per_frame * CALIBRATION_FRAMES, 0.0), per_frame
+
+
+def calibrate(tasks: list[Task], log=print) -> tuple[float, dict[str, tuple[float, float]]]:
+    """(seconds to start a worker process, {scene kind: (fixed seconds per sequence, seconds per frame)}) from
+    short renders of tasks (one per scene kind) in one worker, the first twice: its first render pays the start."""
+    with tempfile.TemporaryDirectory(prefix="scenegen-calibration-") as tmp:
+        root = Path(tmp)
+        worker = WorkerProcess(root, tasks_per_process=len(tasks) + 1)
+        try:
+            log(f"[dataset] calibrating: {CALIBRATION_FRAMES} frames of {tasks[0].name} in a new worker ...")
+            cold, _ = _short_render(worker, root, tasks[0], "calibration-start")
+            costs = {}
+            for task in tasks:
+                log(f"[dataset] calibrating: {CALIBRATION_FRAMES} frames of {task.name} ...")
+                costs[task.scene] = _short_render(worker, root, task, f"calibration-{task.scene}")
+                log(f"[dataset]   {task.scene}: {costs[task.scene][0]:.1f} s per sequence + "
+                    f"{costs[task.scene][1]:.2f} s per frame")
+        finally:
+            worker.close()
+    return max(cold - costs[tasks[0].scene][0], 0.0), costs
 
 
 def _parallel_tasks(plan, workers: int | None, ray_address: str | None) -> tuple[int, str]:
@@ -58,9 +77,10 @@ def _parallel_tasks(plan, workers: int | None, ray_address: str | None) -> tuple
     return n, f"the Ray cluster at {ray_address} ({n} tasks at once)"
 
 
-def dry_run(plan_path, out_dir, workers=None, ray_address=None, log=print) -> dict:
+def dry_run(plan_path, out_dir, workers=None, ray_address=None, log=print,
+            tasks_per_process: int = TASKS_PER_PROCESS) -> dict:
     """Print what build_dataset would render and how long it should take; writes nothing to out_dir."""
-    check_options(workers, ray_address, 0)
+    check_options(workers, ray_address, 0, tasks_per_process)
     plan, tasks, _, _, done, todo = checked_state(Path(plan_path), out_dir)
     log(f"[dataset] plan {plan.name} ({plan_path}): {len(tasks)} sequences, {sum(t.frames for t in tasks)} frames "
         f"at {plan.render.get('resolution', 'the default resolution')}")
@@ -76,15 +96,13 @@ def dry_run(plan_path, out_dir, workers=None, ray_address=None, log=print) -> di
         log("[dataset] everything is complete; nothing to render")
         return {"tasks": len(tasks), "to_render": 0, "estimate_s": 0.0}
     slots, where = _parallel_tasks(plan, workers, ray_address)
-    costs = {}
-    for scene in sorted({t.scene for t in todo}):
-        first = next(t for t in todo if t.scene == scene)
-        log(f"[dataset] calibrating: {CALIBRATION_FRAMES} frames of {first.name} ...")
-        costs[scene] = calibrate(first)
-        log(f"[dataset]   {scene}: {costs[scene][0]:.1f} s per sequence + {costs[scene][1]:.2f} s per frame")
+    startup, costs = calibrate([next(t for t in todo if t.scene == s) for s in sorted({t.scene for t in todo})], log)
+    processes = max(min(slots, len(todo)), -(-len(todo) // tasks_per_process))
+    log(f"[dataset]   starting a worker process: {startup:.1f} s, {processes} of them")
     seconds = [costs[t.scene][0] + t.frames * costs[t.scene][1] for t in todo]
-    serial = sum(seconds)
-    estimate = max(serial / slots, max(seconds))
+    serial = sum(seconds) + startup * processes
+    estimate = max(serial / slots, max(seconds) + startup)
     log(f"[dataset] estimate: {len(todo)} sequences, {sum(t.frames for t in todo)} frames, about {clock(estimate)} "
         f"on {where} ({clock(serial)} in one process; assumes the calibration machine's speed and no other load)")
-    return {"tasks": len(tasks), "to_render": len(todo), "estimate_s": estimate, "costs": costs}
+    return {"tasks": len(tasks), "to_render": len(todo), "estimate_s": estimate, "costs": costs,
+            "worker_start_s": startup}

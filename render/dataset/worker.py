@@ -149,11 +149,6 @@ class WorkerProcess:
         self._stop()
 
 
-def launch(root: Path, task: Task, log_path: Path, result_path: Path) -> dict:
-    """Run task in a fresh worker process and wait (the dry run's calibration: a cold start is what it times)."""
-    return WorkerProcess(root, tasks_per_process=1).run(task, log_path, result_path)
-
-
 def _output_to(log_path: str) -> None:
     """Send this process's standard output and error (Python's and Blender's C code's) to log_path."""
     sys.stdout.flush()

@@ -30,14 +30,17 @@ def _log(line: str) -> None:
 
 
 def run(args) -> int:
+    from render.dataset.build import TASKS_PER_PROCESS
+
+    tasks_per_process = TASKS_PER_PROCESS if args.tasks_per_process is None else args.tasks_per_process
     if args.dry_run:
         from render.dataset.dry_run import dry_run
 
-        dry_run(args.plan, args.out, workers=args.workers, ray_address=args.ray_address, log=_log)
+        dry_run(args.plan, args.out, workers=args.workers, ray_address=args.ray_address, log=_log,
+                tasks_per_process=tasks_per_process)
         return 0
     from render.dataset import build_dataset
-    from render.dataset.build import TASKS_PER_PROCESS
 
     build_dataset(args.plan, args.out, workers=args.workers, ray_address=args.ray_address, retries=args.retries,
-                  log=_log, tasks_per_process=TASKS_PER_PROCESS if args.tasks_per_process is None else args.tasks_per_process)
+                  log=_log, tasks_per_process=tasks_per_process)
     return 0
