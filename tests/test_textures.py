@@ -71,3 +71,19 @@ def test_value_noise_on_an_image_grid_is_bit_identical_to_the_per_pixel_noise():
     per_pixel = value_noise(lattice, u.ravel(), v.ravel()).reshape(u.shape)   # 1-D: never the grid path
     assert np.array_equal(on_grid, per_pixel)
     assert np.array_equal(value_noise(lattice, v, u), value_noise(lattice, v.ravel(), u.ravel()).reshape(u.shape))
+
+
+def test_worley_finds_the_nearest_feature_point_of_the_periodic_lattice():
+    from scenegen.worlds.noise import worley
+
+    res, cells = 24, 4
+    dist, ids = worley(np.random.default_rng(5), res, cells)
+    points = np.random.default_rng(5).random((cells, cells, 2))        # the same draw worley makes first
+    coords = (np.arange(res) + 0.5) / res * cells
+    for y in range(0, res, 5):
+        for x in range(0, res, 3):
+            candidates = [(np.hypot(coords[x] - (i + points[j % cells, i % cells, 0] + 0.0),
+                                    coords[y] - (j + points[j % cells, i % cells, 1])), (j % cells) * cells + i % cells)
+                          for j in range(-1, cells + 1) for i in range(-1, cells + 1)]
+            nearest, nearest_id = min(candidates)
+            assert dist[y, x] == pytest.approx(nearest, abs=1e-12) and ids[y, x] == nearest_id
