@@ -1,6 +1,7 @@
 """import-real, predict, export and train through the `scenegen` command line: outputs, EXIF intrinsics, cuts,
 and bad input answered with one sentence and exit code 2."""
 
+import argparse
 import json
 from pathlib import Path
 
@@ -13,6 +14,9 @@ pytest.importorskip("kornia")
 from PIL import Image  # noqa: E402
 
 from scenegen.cli import main  # noqa: E402
+from scenegen.errors import UserError  # noqa: E402
+from train.cli_train import add_arguments  # noqa: E402
+from train.config import validate  # noqa: E402
 from train.checkpoint import save_checkpoint  # noqa: E402
 from train.cuts import find_cuts, frame_number  # noqa: E402
 from train.exif import read_exif  # noqa: E402
@@ -227,6 +231,13 @@ def test_train_cli_mix_and_init(tmp_path):
     loss = lambda run: json.loads((run / "metrics.jsonl").read_text().splitlines()[1])["loss"]
     assert loss(fresh) != loss(tuned)  # same data, order and seed: only the loaded weights differ
     assert json.loads((tuned / "config.json").read_text())["init"] == str(first / "last.pt")
+    # without --resolution, fine-tuning trains at the checkpoint's size and camera (not at the default 384x224)
+    default = tmp_path / "tuned-default"
+    assert main(["train", "--data", str(synthetic), "--init", str(first / "last.pt"), "--out", str(default)]
+                + common[2:]) == 0
+    assert json.loads((default / "config.json").read_text())["resolution"] == "96x64"
+    camera = lambda run: json.loads((run / "metrics.jsonl").read_text().splitlines()[0])["camera"]  # noqa: E731
+    assert camera(default) == camera(first)
 
 
 def test_imagenet_weights_in_torchvision_layout_load(tmp_path):
@@ -256,3 +267,20 @@ def test_pooled_features_and_batch_prediction(checkpoint):
     np.testing.assert_allclose(batch[1], predictor.predict(images[1]), rtol=1e-5)
     features = predictor.pooled_features(images[0])
     assert features.shape == (512,) and features.dtype == np.float32 and predictor.resolution == (96, 64)
+
+
+def test_fine_tuning_defaults_to_the_init_checkpoints_size_and_camera():
+    from train.cli_train import config_from_args
+    from train.config import INIT_RESOLUTION
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    tuned = config_from_args(parser.parse_args(["--data", "d", "--init", "ck.pt"]))
+    assert tuned.resolution == INIT_RESOLUTION
+    assert config_from_args(parser.parse_args(["--data", "d", "--init", "ck.pt", "--resolution", "192x96"])).resolution \
+        == "192x96"
+    assert config_from_args(parser.parse_args(["--data", "d", "--init", "ck.pt", "--preset", "cpu-small"])).resolution \
+        == "192x96"
+    assert config_from_args(parser.parse_args(["--data", "d"])).resolution == "384x224"
+    with pytest.raises(UserError, match="--resolution init"):
+        validate(config_from_args(parser.parse_args(["--data", "d", "--resolution", "init"])))

@@ -146,16 +146,17 @@ def seen_frames(seq: Sequence, count: int, folder: Path, sfm: bool) -> Path:
     return sub
 
 
-def train_update(cfg: AdaptConfig, start: Path, seen: Path, run: Path, resolution: str) -> Path:
-    """One update: a training run from `start` on the frames seen (and the synthetic --data); its last.pt."""
-    from train.config import TrainConfig
+def train_update(cfg: AdaptConfig, start: Path, seen: Path, run: Path) -> Path:
+    """One update: a training run from `start` on the frames seen (and the synthetic --data), at the size and
+    camera of `start`; its last.pt."""
+    from train.config import INIT_RESOLUTION, TrainConfig
     from train.trainer import train
 
     done = run / "metrics.jsonl"
     if done.is_file() and '"kind": "done"' in done.read_text():
         return run / "last.pt"
     tc = TrainConfig(real=[str(seen)], data=list(cfg.data), mix=cfg.mix if cfg.data else None, out=str(run),
-                     init=str(start), resume=(run / "last.pt").is_file(), resolution=resolution,
+                     init=str(start), resume=(run / "last.pt").is_file(), resolution=INIT_RESOLUTION,
                      batch_size=cfg.batch_size, epochs=10 ** 6, max_steps=cfg.steps, lr=cfg.lr, seed=cfg.seed,
                      supervision=cfg.supervision, real_supervision=list(cfg.real_supervision), device=cfg.device,
                      val_fraction=0.0, val_every=cfg.steps, log_every=10 ** 6)
@@ -169,8 +170,7 @@ def run_adapt(cfg: AdaptConfig, log=print, stop_after: int | None = None) -> dic
     from train.checkpoint import load_checkpoint
 
     check(cfg)
-    record = load_checkpoint(cfg.checkpoint)
-    resolution = "x".join(map(str, record["resolution"]))
+    load_checkpoint(cfg.checkpoint)      # a missing or corrupt checkpoint: one sentence before anything is written
     out = Path(cfg.out)
     seq = read_sequence(stream_sequence(cfg.stream, out, log))
     points = update_points(seq, cfg.every)
@@ -193,7 +193,7 @@ def run_adapt(cfg: AdaptConfig, log=print, stop_after: int | None = None) -> dic
         ahead = list(range(seen, min(seen + horizon, len(seq))))
         before = score(current, seq, ahead)
         subset = seen_frames(seq, seen, out / "seen" / f"update-{k}", "sfm" in cfg.real_supervision)
-        current = train_update(cfg, current, subset, out / "updates" / f"update-{k}", resolution)
+        current = train_update(cfg, current, subset, out / "updates" / f"update-{k}")
         after = score(current, seq, ahead)
         start = before if k == 0 else score(Path(cfg.checkpoint), seq, ahead)   # what not adapting would score
         doc["updates"].append({"update": k, "frames_seen": seen, "frames_ahead": len(ahead), "before": before,

@@ -13,6 +13,7 @@ from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
 REAL_SIGNALS = ("photometric", "sfm", "pseudo")
 DATA_RESOLUTION = "data"  # --resolution data: the training frames' own size
+INIT_RESOLUTION = "init"  # --resolution init: the --init checkpoint's (the default of `scenegen train --init`)
 
 
 @dataclass
@@ -98,7 +99,8 @@ HELP_TEXTS = {
     "mix": "probability that each batch element is drawn from the --real sets",
     "out": "run folder (config.json, metrics.jsonl, last.pt, best.pt, curves.png)",
     "preset": f"named settings for resolution and batch size: {', '.join(PRESETS)}",
-    "resolution": "training resolution WxH, both multiples of 32, or 'data': the size of the training frames "
+    "resolution": "training resolution WxH, both multiples of 32, 'data': the size of the training frames, or "
+                  "'init': the --init checkpoint's, with its camera (the default with --init and no --preset) "
                   "(train at the target's aspect: frames of another aspect are cropped, never squashed)",
     "hfov_deg": "horizontal field of view of the model's camera in degrees (0 = the training sequences' own); every "
                 "frame is resized by the focal ratio and centre-cropped to it",
@@ -163,7 +165,9 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     """Check values a person could get wrong; returns cfg unchanged."""
     import math
 
-    if cfg.resolution != DATA_RESOLUTION:
+    if cfg.resolution == INIT_RESOLUTION and not cfg.init:
+        raise UserError("--resolution init takes the size of the --init checkpoint; give --init CK or --resolution WxH")
+    if cfg.resolution not in (DATA_RESOLUTION, INIT_RESOLUTION):
         parse_resolution(cfg.resolution)
     # Numbers the optimiser, the losses and the augmentation take as they are: NaN, infinity or a value out of
     # range would fail late (a traceback from Adam, a NaN loss, a crash in a worker) instead of here.

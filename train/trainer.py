@@ -18,8 +18,8 @@ from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 from train.augment import AugmentSettings
 from train.checkpoint import load_checkpoint, load_weights, network_options, save_checkpoint
-from train.config import (DATA_RESOLUTION, TrainConfig, depth_output, depth_range, parse_resolution, translation_scale,
-                          validate)
+from train.config import (DATA_RESOLUTION, INIT_RESOLUTION, TrainConfig, depth_output, depth_range, parse_resolution,
+                          translation_scale, validate)
 from train.datasets import TripletData, choose_model_camera, open_source, read_training_sequence
 from train.distributed import Processes, start_processes
 from train.inference import CameraAwarePredictor, checkpoint_camera
@@ -248,7 +248,11 @@ def _check_resume_config(saved: dict, cfg: TrainConfig, path: Path) -> None:
 
 
 def resolve_resolution(cfg: TrainConfig) -> TrainConfig:
-    """cfg with --resolution data replaced by the size of the first training sequence's frames."""
+    """cfg with --resolution data replaced by the size of the first training sequence's frames, and --resolution
+    init by the --init checkpoint's training size (whose camera build_data then takes)."""
+    if cfg.resolution == INIT_RESOLUTION:
+        width, height = load_checkpoint(cfg.init)["resolution"]
+        return dataclasses.replace(cfg, resolution=f"{width}x{height}")
     if cfg.resolution != DATA_RESOLUTION:
         return cfg
     train_folders, _ = data_folders(cfg)
