@@ -1,6 +1,7 @@
 """Benchmark: triplets/s of a full training step with `--supervision depth` (batch, augment, forward, depth loss,
 warp and photometric loss, backward, Adam step) at 192x96 and 384x224, on the CPU (and CUDA when present), the
-milliseconds of each of those parts (under torch.profiler, whose own cost makes them add up to more than a step), and depth inference images/s at 384x224 by several paths.
+milliseconds of each of those parts (under torch.profiler, whose own cost makes them add up to more than a
+step), and depth inference images/s at 384x224 by several paths.
 
 Run: .venv/bin/python bench/train.py [--steps 6] [--batch-size 4] [--threads 2] [--skip-train] [--skip-infer]
           [--checkpoint best.pt] [--precisions fp32,bf16]
@@ -25,6 +26,7 @@ from train.augment import AugmentSettings
 from train.datasets import TripletData, open_folder
 from train.networks import DepthOnly, DepthPoseModel
 from train.objective import ObjectiveSettings, training_loss
+from train.precision import native_bf16
 
 
 ROUNDS = 3  # timed rounds per training measurement: the best and the mean are printed (the machine is shared)
@@ -33,7 +35,7 @@ ROUNDS = 3  # timed rounds per training measurement: the best and the mean are p
 def _parts(step, device: str, rounds: int) -> dict[str, float]:
     """Milliseconds per step of each part, from `rounds` steps under torch.profiler: the objective's own
     record_function labels (train/objective.py) for the forward parts, the profiler's autograd and optimizer
-    events for the backward and the Adam step, and the batch assembly by the clock."""
+    events for the backward and the Adam step, and the "batch" label of the step for the batch assembly."""
     from torch.profiler import ProfilerActivity, profile
 
     activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device == "cuda" else [])
@@ -179,7 +181,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, cuda {torch.cuda.is_available()}, "
-          f"CPU bf16 native {bool(torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())}, "
+          f"CPU bf16 native {native_bf16(torch.device('cpu'))}, "
           f"load {'/'.join(f'{v:.1f}' for v in os.getloadavg())}")
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
     if not args.skip_train:

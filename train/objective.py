@@ -56,14 +56,15 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
         outputs, poses = model(net_input)
     outputs, poses = [d.float() for d in outputs], [p.float() for p in poses]
     core = getattr(model, "module", model)
-    B, _, _, H, W = clean.shape
+    H, W = clean.shape[-2:]
     depth = scale_depths(outputs, core, H, W)
     zero = depth.sum() * 0.0
     losses = {"depth": zero, "pose": zero}
     warp_poses = poses
     if "supervised" in batch:      # supervision from exact synthetic depth, or from the real frames' own SfM
         with record_function("objective: depth and pose losses"):
-            warp_poses = _supervised_losses(batch, params, depth, poses, settings, device, losses)
+            losses["depth"], pose, warp_poses = _supervised_losses(batch, params, depth, poses, settings, device)
+        losses["pose"] = zero if pose is None else pose
     with record_function("objective: warp and photometric loss"):
         photometric, smooth = reprojection_objective(depth, smoothness_maps(outputs, core), warp_poses, clean, K,
                                                      settings.ssim_alpha)
@@ -72,10 +73,10 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
     return {"loss": loss, "photometric": photometric, "smoothness": smooth, **losses}
 
 
-def _supervised_losses(batch: dict, params, depth: torch.Tensor, poses: list, settings: ObjectiveSettings, device,
-                       losses: dict) -> list:
-    """Fill losses["depth"] (and "pose") for the supervised triplets of batch; returns the poses the warp uses
-    (the known ones in place of the pose head's under depth+pose)."""
+def _supervised_losses(batch: dict, params, depth: torch.Tensor, poses: list, settings: ObjectiveSettings,
+                       device) -> tuple[torch.Tensor, torch.Tensor | None, list]:
+    """(depth loss, pose loss or None, the poses the warp uses) of the supervised triplets of batch: under
+    depth+pose the known poses replace the pose head's where they are known."""
     known = batch["supervised"].to(device)
     poses_known = batch.get("poses_known", batch["supervised"]).to(device)
     gt_depth, gt_valid, gt_poses = known_targets(batch, params, device)
@@ -87,12 +88,11 @@ def _supervised_losses(batch: dict, params, depth: torch.Tensor, poses: list, se
         per_scale = [ssi_loss(d, gt_depth, gt_valid) for d in depth.view(S, B, 1, H, W)]
     else:
         per_scale = [log_depth_loss(d, gt_depth, gt_valid, lam) for d in depth.view(S, B, 1, H, W)]
-    losses["depth"] = torch.stack(per_scale).mean()
+    depth_loss = torch.stack(per_scale).mean()
     if settings.supervision == "depth+pose" and bool(poses_known.any()):
-        losses["pose"] = pose_loss(torch.cat([p[poses_known] for p in poses]),
-                                   torch.cat([g[poses_known] for g in gt_poses]))
-        return [torch.where(poses_known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
-    return poses
+        pose = pose_loss(torch.cat([p[poses_known] for p in poses]), torch.cat([g[poses_known] for g in gt_poses]))
+        return depth_loss, pose, [torch.where(poses_known[:, None, None], g, p) for g, p in zip(gt_poses, poses)]
+    return depth_loss, None, poses
 
 
 def known_targets(batch: dict, params: torch.Tensor | None, device) -> tuple[torch.Tensor, torch.Tensor, list]:

@@ -33,7 +33,7 @@ def _set_attribute(mesh, name: str, data_type: str, domain: str, values: np.ndar
 
     Through ``mesh.attributes`` rather than ``vertices``/``loops``/``polygons``: Blender 5.0 copies an
     attribute's buffer in one go (0.3 ms for 135k vertices) where the legacy collections convert item by
-    item (25 ms), which made building a 1M-triangle world take 4 s (bench/dataset.py --profile)."""
+    item (25 ms), which made building a 1M-triangle world take 4 s (bench/sequence_phases.py)."""
     attribute = mesh.attributes.get(name) or mesh.attributes.new(name, data_type, domain)
     field = {"FLOAT_VECTOR": "vector", "FLOAT2": "vector"}.get(data_type, "value")
     attribute.data.foreach_set(field, np.ascontiguousarray(values).ravel())

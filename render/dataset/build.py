@@ -58,7 +58,8 @@ def check_tasks(plan: Plan, tasks: list[Task], where: str) -> None:
             raise UserError(f"[render] of {where}: {exc}") from None
 
 
-def check_options(workers: int | None, ray_address: str | None, retries: int, tasks_per_process: int = 1) -> None:
+def check_options(workers: int | None, ray_address: str | None, retries: int,
+                  tasks_per_process: int = TASKS_PER_PROCESS) -> None:
     if workers is not None and workers < 1:
         raise UserError(f"--workers must be at least 1, got {workers}")
     if workers is not None and ray_address:

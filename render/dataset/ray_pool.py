@@ -43,6 +43,7 @@ class RayPool:
             raise UserError("--ray needs the Python package ray, which is not installed; "
                             "run the README's set-up (pip install 'scenegen[cluster]')") from None
         self._ray = ray
+        self._idle, self._busy = [], {}          # idle actors; object ref -> the actor rendering it
         self._owns = not ray.is_initialized()      # a caller that connected to Ray itself keeps its connection
         try:
             if self._owns:
@@ -65,7 +66,6 @@ class RayPool:
         actor = ray.remote(num_cpus=resources.cpus, memory=memory, max_restarts=0)(_Renderer)
         self._new_actor = lambda: actor.remote(str(root), tasks_per_process)
         self._idle = [self._new_actor() for _ in range(self.slots)]
-        self._busy: dict = {}          # object ref -> the actor rendering it
 
     def parallel_tasks(self, cpus_per_task: float) -> int:
         return max(1, int(self._ray.cluster_resources().get("CPU", 1.0) // cpus_per_task))
@@ -93,7 +93,7 @@ class RayPool:
         return out
 
     def close(self) -> None:
-        actors = getattr(self, "_idle", []) + list(getattr(self, "_busy", {}).values())
+        actors = self._idle + list(self._busy.values())
         try:
             self._ray.get([a.close.remote() for a in actors])
         except self._ray.exceptions.RayError:      # an actor already gone has no worker left to stop

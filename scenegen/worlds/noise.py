@@ -13,7 +13,7 @@ def _fade(t: np.ndarray) -> np.ndarray:
 def _as_axes(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """On an image grid (u the same in every row, v in every column), u's first row and v's first column,
     which broadcast back to the grid: the floors, fades and wraps are then computed per column and per
-    row instead of per pixel (3x faster texture baking), with the very same arithmetic per pixel, so the
+    row instead of per pixel (texture baking 1.5x faster), with the very same arithmetic per pixel, so the
     result is bit-identical. Anything else is returned unchanged."""
     u, v = np.asarray(u), np.asarray(v)
     if u.ndim == 2 and u.shape == v.shape and u.size > 64 and (u == u[:1]).all() and (v == v[:, :1]).all():
@@ -92,7 +92,7 @@ def worley(rng: np.random.Generator, res: int, cells: int) -> tuple[np.ndarray, 
     points = rng.random((cells, cells, 2))
     coords = (np.arange(res) + 0.5) / res * cells
     # u varies along a row, v down a column: the cell indices are per column (cu) and per row (cv), and
-    # broadcasting builds the same per-pixel values as a meshgrid would (bit-identical, 1.4x faster).
+    # broadcasting builds the same per-pixel values as a meshgrid would (bit-identical, 1.5x faster).
     u, v = coords[None, :], coords[:, None]
     cu, cv = np.floor(u).astype(int), np.floor(v).astype(int)
     best = np.full((res, res), np.inf)
