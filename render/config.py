@@ -120,4 +120,6 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
                 d.pop(f.name)
         if not d["flight"].get("climb_to_clear"):    # likewise a flight that never climbs over rooftops
             d["flight"].pop("climb_to_clear", None)
+        if d["flight"].get("roll_deg") == [0.0, 0.0]:   # and one that flies level
+            d["flight"].pop("roll_deg", None)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

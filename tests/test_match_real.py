@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from eval.cli_match import match_real
-from eval.match.envelope import ground_below, percentiles, pitch_deg, roll_deg
+from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
 from eval.match.write_plan import matched_plan, training_size
 from scenegen.camera import look_at
 from scenegen.config import load_toml
@@ -17,7 +17,7 @@ from scenegen.dataset.plan import parse_plan
 from scenegen.dataset.tasks import plan_tasks
 from scenegen.errors import UserError
 
-PITCH, ALTITUDE, HFOV = 35.0, 60.0, 60.0
+PITCH, ALTITUDE, HFOV, BANK = 35.0, 60.0, 60.0, 7.0
 
 
 def test_pitch_and_roll_of_known_poses():
@@ -26,6 +26,13 @@ def test_pitch_and_roll_of_known_poses():
     nadir = look_at(eye, eye + [0.0, 0.0, -1.0])
     assert pitch_deg(np.stack([down30, nadir])) == pytest.approx([30.0, 90.0], abs=1e-6)
     assert roll_deg(down30[None]) == pytest.approx([0.0], abs=1e-6)
+    turn = np.radians(10.0)          # the image turned 10 deg about its axis, right edge up
+    about_axis = np.array([[np.cos(turn), np.sin(turn), 0.0], [-np.sin(turn), np.cos(turn), 0.0], [0.0, 0.0, 1.0]])
+    banked = down30.copy()
+    banked[:3, :3] = down30[:3, :3] @ about_axis
+    assert bank_deg(np.stack([down30, banked])) == pytest.approx([0.0, 10.0], abs=1e-6)
+    assert roll_deg(banked[None])[0] == pytest.approx(np.degrees(np.arcsin(np.sin(turn) * np.cos(np.radians(30)))))
+    assert np.isnan(bank_deg(nadir[None])[0])                  # straight down, bank and heading are one turn
     assert percentiles([np.nan, 1.0, 2.0, 3.0])[1] == 2.0 and percentiles([]) is None
 
 
@@ -57,6 +64,14 @@ def test_a_range_of_cameras_is_drawn_per_world():
         parse_plan({**matched_plan(target), "render": {"hfov_deg": [80.0, 60.0]}}, "bad plan")
 
 
+def test_the_bank_of_the_photos_becomes_the_flights_roll_range():
+    target = {"aspect": 4 / 3, "hfov_deg": 70.0, "height_m": [50.0, 80.0, 100.0], "pitch_deg": [17.0, 30.0, 41.0]}
+    assert "roll_deg" not in matched_plan({**target, "bank_deg": [-0.6, 0.1, 0.7]})["flight"]     # level photos
+    plan = matched_plan({**target, "bank_deg": [-11.3, 0.5, 10.2]})
+    assert plan["flight"]["roll_deg"] == [-11.3, 10.2]
+    parse_plan(plan, "the written plan")
+
+
 def test_bad_inputs_are_one_sentence(tmp_path):
     with pytest.raises(UserError, match="does not exist"):
         match_real([str(tmp_path / "nothing")], str(tmp_path / "p.toml"), log=lambda m: None)
@@ -76,7 +91,8 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
     from render.pipeline import render_sequence
     from scenegen.trajectories.config import FlightConfig
 
-    flight = FlightConfig(forward_altitude_m=[ALTITUDE, ALTITUDE], forward_pitch_deg=[PITCH, PITCH])
+    flight = FlightConfig(forward_altitude_m=[ALTITUDE, ALTITUDE], forward_pitch_deg=[PITCH, PITCH],
+                          roll_deg=[BANK, BANK])
     seq = render_sequence(RenderConfig(scene="rural", trajectory="forward", frames=8, resolution="96x72", samples=1,
                                        seed=4, hfov_deg=HFOV, max_depth=1000.0, out=str(tmp_path / "seq"),
                                        flight=flight), quiet=True)
@@ -88,12 +104,15 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
     assert target["hfov_deg"] == pytest.approx(HFOV, abs=0.01) and target["aspect"] == pytest.approx(4 / 3)
     assert target["pitch_deg"][0] > PITCH - 2 and target["pitch_deg"][2] < PITCH + 2
     assert target["height_m"][1] == pytest.approx(ALTITUDE, rel=0.25)
+    assert target["bank_deg"][0] > BANK - 1 and target["bank_deg"][2] < BANK + 1
     plan = load_toml(out)
     assert plan["render"]["hfov_deg"] == pytest.approx(HFOV, abs=0.01)
     assert plan["render"]["resolution"] == "128x96"          # 4:3 within the default plan's 192x96 pixels
     assert plan["render"]["max_depth"] == 1000.0
     low, high = plan["flight"]["forward_pitch_deg"]
     assert PITCH - 2 < low <= high < PITCH + 2
+    low, high = plan["flight"]["roll_deg"]
+    assert BANK - 1 < low <= high < BANK + 1
     low, high = plan["flight"]["forward_altitude_m"]
     assert low < ALTITUDE * 1.25 and high > ALTITUDE * 0.75
     parse_plan(plan, "the written plan")

@@ -41,6 +41,32 @@ def test_deterministic_and_seed_dependent(world, kind):
     assert not np.allclose(a.poses, c.poses)
 
 
+@pytest.mark.parametrize("kind", TRAJECTORY_KINDS)
+def test_a_bank_turns_the_image_about_its_axis_and_nothing_else(world, kind):
+    from eval.match.envelope import bank_deg
+
+    level = make_trajectory(kind, world, INTR, 40, seed=5)
+    banked = make_trajectory(kind, world, INTR, 40, seed=5, cfg=FlightConfig(roll_deg=[4.0, 12.0]))
+    assert np.array_equal(level.poses[:, :3, 3], banked.poses[:, :3, 3])        # same flight, same draws
+    assert np.allclose(level.poses[:, :3, 2], banked.poses[:, :3, 2], atol=1e-12)   # same optical axis
+    jitter = FlightConfig().jitter_deg
+    level_bank, bank = bank_deg(level.poses), bank_deg(banked.poses)
+    looking = np.isfinite(bank)                              # flyovers near nadir have no bank to measure
+    assert np.all(np.abs(level_bank[looking]) <= jitter + 1e-9)
+    assert np.all((bank[looking] > 4.0 - jitter - 1e-9) & (bank[looking] < 12.0 + jitter + 1e-9))
+    if looking.sum() > 2:
+        assert np.ptp(bank[looking]) > 0.05                  # a smooth profile, not one fixed angle
+        assert np.abs(np.diff(bank[looking])).max() < 1.0    # and smooth between frames at 10 fps
+
+
+def test_a_level_range_keeps_the_fingerprint_of_earlier_renders():
+    from render.config import RenderConfig
+
+    level = RenderConfig(scene="rural", trajectory="orbit").fingerprint()
+    assert RenderConfig(scene="rural", trajectory="orbit", flight=FlightConfig(roll_deg=[0.0, 0.0])).fingerprint() == level
+    assert RenderConfig(scene="rural", trajectory="orbit", flight=FlightConfig(roll_deg=[-5.0, 5.0])).fingerprint() != level
+
+
 def test_view_directions(world):
     orbit = make_trajectory("orbit", world, INTR, 30, seed=1)
     target = np.array(orbit.settings["target"])

@@ -3,7 +3,9 @@ beneath it, speed and frame spacing, depth percentiles. Plain numpy on arrays, s
 set (eval/match/target.py) and of a plan's own flights (eval/match/synthetic.py).
 
 Conventions: poses camera-to-world with OpenCV camera axes in a Z-up metric world; pitch is the angle of the
-optical axis below the horizon (90 = straight down), roll the angle of the image's x axis above the horizon.
+optical axis below the horizon (90 = straight down), roll the angle of the image's x axis above the horizon, bank
+the turn of the image about the optical axis that raises its right edge (roll = bank x cos(pitch) for small angles;
+bank is what a flight's roll_deg setting draws; it is undefined (NaN) within NADIR_DEG of straight down).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 PERCENTILES = (5, 50, 95)
+NADIR_DEG = 5.0
 
 
 def percentiles(values) -> list[float] | None:
@@ -60,6 +63,15 @@ def roll_deg(poses: np.ndarray) -> np.ndarray:
     """(N, 4, 4) camera-to-world -> (N,) degrees by which the image's x axis (right) rises above the horizon."""
     right = np.asarray(poses)[:, :3, 0]
     return np.degrees(np.arcsin(np.clip(right[:, 2], -1.0, 1.0)))
+
+
+def bank_deg(poses: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) camera-to-world -> (N,) degrees the image is turned about the optical axis (+: right edge up)
+    from a level camera at the same heading and pitch; NaN for a camera within NADIR_DEG of straight down, where
+    heading and bank are one turn."""
+    rot = np.asarray(poses)[:, :3, :3]
+    bank = np.degrees(np.arctan2(rot[:, 2, 0], -rot[:, 2, 1]))
+    return np.where(pitch_deg(poses) < 90.0 - NADIR_DEG, bank, np.nan)
 
 
 def ground_below(centres: np.ndarray, points: np.ndarray, radii=(20.0, 40.0, 80.0, 160.0, 320.0),

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from eval.match.envelope import (motion, percentiles, percentiles_at_positions, pitch_deg, pooled_percentiles,
-                                 position_bins, roll_deg)
+from eval.match.envelope import (bank_deg, motion, percentiles, percentiles_at_positions, pitch_deg,
+                                 pooled_percentiles, position_bins, roll_deg)
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
 
@@ -63,7 +63,7 @@ def fly_task(task, frames_per_world: int) -> dict:
         positions.append(position_bins(valid))
     centres = traj.poses[:, :3, 3]
     return {"depth": np.concatenate(depths), "positions": np.concatenate(positions),
-            "pitch": pitch_deg(traj.poses), "roll": roll_deg(traj.poses),
+            "pitch": pitch_deg(traj.poses), "roll": roll_deg(traj.poses), "bank": bank_deg(traj.poses),
             "height": height_above(ground_mesh(spec), centres),
             "motion": motion(centres, np.asarray(traj.timestamps, float), np.zeros(len(centres), int)),
             "hfov": intr.hfov_deg, "aspect": intr.width / intr.height, "max_depth": cfg.max_depth,
@@ -103,4 +103,5 @@ def measure_plan(plan_path: str | Path, worlds: int = 12, frames_per_world: int 
             "depth_p99_m": float(np.percentile(depth, 99)) if depth.size else None,
             "depth_max_m": flown[0]["max_depth"], "height_m": percentiles(cat("height")),
             "pitch_deg": percentiles(cat("pitch")), "roll_deg": percentiles(cat("roll")),
+            "bank_deg": percentiles(cat("bank")),
             **pooled_percentiles([f["motion"] for f in flown])}

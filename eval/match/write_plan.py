@@ -1,5 +1,5 @@
 """A dataset plan (scenegen/dataset/plan.py) for a measured target: its [render] camera (aspect, field of view,
-maximum depth) and [flight] envelopes (height above ground, pitch, speed) follow the target block; the groups,
+maximum depth) and [flight] envelopes (height above ground, pitch, bank, speed) follow the target block; the groups,
 seeds and split come from a base plan (--base) or from the defaults below (every scene kind with every
 trajectory kind, as plans/domain_gap.toml).
 
@@ -27,6 +27,8 @@ MULTIPLE = 32                       # the network's input sides are multiples of
 MAX_ORBIT_RADIUS_M = 140.0          # worlds are 600 m across and orbits keep 40 m from the edge
 MAX_LOOK_OFFSET_M = 120.0
 SPEED_RANGE_MPS = (2.0, 20.0)
+MIN_BANK_DEG = 1.0                  # a target this level flies level (the gimbal jitter stays)
+MAX_BANK_DEG = 30.0
 # Speeds are matched only for video-like targets: a photo survey's frames lie seconds apart, and its speed says
 # nothing about the spacing of a 10 fps synthetic flight's frames (the trainer picks the frame offset itself).
 VIDEO_INTERVAL_S = 0.5
@@ -67,7 +69,7 @@ def nice_max_depth(target: dict) -> float:
 
 
 def flight_envelope(target: dict) -> dict:
-    """[flight] settings for the target's height, pitch and speed ranges (only what was measured)."""
+    """[flight] settings for the target's height, pitch, bank and speed ranges (only what was measured)."""
     flight = {}
     if target.get("height_m") and target.get("pitch_deg"):
         h5, h50, h95 = target["height_m"]
@@ -89,6 +91,10 @@ def flight_envelope(target: dict) -> dict:
         radius[1] = max(radius[1], radius[0])
         flight.update(orbit_radius_m=radius,
                       orbit_look_offset_m=[0.0, round(min(max(far - radius[1], 0.0), MAX_LOOK_OFFSET_M), 1)])
+    if target.get("bank_deg"):       # the photos' bank about the optical axis, 5th-95th percentile
+        b5, _, b95 = target["bank_deg"]
+        if max(abs(b5), abs(b95)) >= MIN_BANK_DEG:
+            flight["roll_deg"] = _rounded([max(b5, -MAX_BANK_DEG), min(max(b95, b5), MAX_BANK_DEG)])
     interval = (target.get("frame_interval_s") or [None, None, None])[1]
     if target.get("speed_mps") and interval is not None and interval <= VIDEO_INTERVAL_S:
         s5, _, s95 = (min(max(s, SPEED_RANGE_MPS[0]), SPEED_RANGE_MPS[1]) for s in target["speed_mps"])

@@ -14,12 +14,13 @@ from scenegen.errors import UserError
 from scenegen.spec import SceneSpec
 from scenegen.trajectories.clearance import clearance_along
 from scenegen.trajectories.config import FlightConfig
-from scenegen.trajectories.path import camera_rotation, jitter, poses_from
+from scenegen.trajectories.path import camera_rotation, jitter, poses_from, smooth_profile
 from scenegen.trajectories.planners import PLANNERS
 from scenegen.trajectory_types import Trajectory
 
 TRAJECTORY_KINDS = tuple(PLANNERS)
 _SALT = {"orbit": 101, "forward": 202, "flyover": 303}
+_BANK_SALT = 404
 
 
 MAX_ATTEMPTS = 12
@@ -37,6 +38,15 @@ def _plan_with_retries(kind, rng, spec, cfg, probe):
     raise last_error
 
 
+def _bank(seed: int, kind: str, cfg: FlightConfig, duration_s: float):
+    """The flight's roll in radians as a function of time: a smooth profile within cfg.roll_deg. It draws from
+    its own generator, so a level flight (the default [0, 0]) keeps every pose of earlier renders."""
+    lo, hi = np.radians(cfg.roll_deg)
+    if lo == hi:
+        return lambda t: np.full(np.shape(np.atleast_1d(t)), lo)
+    return smooth_profile(np.random.default_rng([int(seed), _SALT[kind], _BANK_SALT]), duration_s, lo, hi)
+
+
 def make_trajectory(kind: str, spec: SceneSpec, intr: Intrinsics, frames: int, seed: int,
                     cfg: FlightConfig | None = None) -> Trajectory:
     """A trajectory of `frames` poses of kind orbit | forward | flyover over the world `spec`."""
@@ -51,11 +61,13 @@ def make_trajectory(kind: str, spec: SceneSpec, intr: Intrinsics, frames: int, s
     probe = np.concatenate([times, times + 0.5 / cfg.fps, np.maximum(times - 0.5 / cfg.fps, 0.0)])
     plan = _plan_with_retries(kind, rng, spec, cfg, probe)
     wobble = jitter(rng, np.radians(cfg.jitter_deg))
+    bank = _bank(seed, kind, cfg, float(times.max()) + 1.0)
 
     def poses_at(t):
         yaw, pitch = plan.angles(t)
         dj = wobble(t)
-        rot = camera_rotation(yaw + dj[:, 0], np.clip(pitch + dj[:, 1], -np.pi / 2, np.pi / 2), dj[:, 2])
+        # camera_rotation's roll lowers the image's right edge; a bank raises it
+        rot = camera_rotation(yaw + dj[:, 0], np.clip(pitch + dj[:, 1], -np.pi / 2, np.pi / 2), dj[:, 2] - bank(t))
         return poses_from(plan.position(t), rot)
 
     poses = poses_at(times)

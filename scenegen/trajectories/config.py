@@ -26,6 +26,9 @@ class FlightConfig:
     jitter_deg: float = 0.4             # gimbal jitter amplitude (smooth, per axis)
     climb_to_clear: bool = False        # a flight whose altitude range is too low for the rooftops or hills under
                                         # it climbs to the lowest altitude that clears them instead of failing
+    # bank: the image turned about the optical axis (degrees; + raises the image's right edge), a smooth profile
+    # over each flight within this range (eval/match/envelope.bank_deg measures it): survey photos are rarely level
+    roll_deg: list[float] = _range(0.0, 0.0)
     # orbit: circle or ellipse around the point of interest, camera looking at it
     orbit_altitude_m: list[float] = _range(20.0, 50.0)
     orbit_radius_m: list[float] = _range(30.0, 70.0)
