@@ -12,7 +12,7 @@ from scenegen.errors import UserError
 
 HELP = "measure real photos and write a dataset plan that matches their camera and flights"
 KEYS = (("depth_m", "depth (m)"), ("height_m", "height above ground (m)"), ("pitch_deg", "pitch below horizon (deg)"),
-        ("roll_deg", "roll (deg)"), ("bank_deg", "bank about the optical axis (deg)"), ("speed_mps", "speed (m/s)"))
+        ("roll_deg", "roll (deg)"), ("bank_deg", "bank about the axis (deg)"), ("speed_mps", "speed (m/s)"))
 
 
 def add_arguments(parser) -> None:
