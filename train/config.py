@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from scenegen.errors import UserError
 from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
 from train.precision import PRECISIONS
+from train.schedule import LR_SCHEDULES
 from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
@@ -41,6 +42,11 @@ class TrainConfig:
     precision: str = "fp32"           # fp32, bf16 (the network under bfloat16 autocast), or auto (train/precision.py)
     seed: int = 0
     lr: float = 2e-4
+    # constant (the paper's), or step: lr x lr_decay from lr_decay_at of the run's steps on (Monodepth2: 1e-4, x0.1
+    # for the last 5 of 20 epochs); train/schedule.py
+    lr_schedule: str = "constant"
+    lr_decay_at: float = 0.75
+    lr_decay: float = 0.1
     beta1: float = 0.9
     beta2: float = 0.999
     # pe = a (1 - SSIM) / 2 + (1 - a) L1 with a = 0.15, as the issue and DESIGN.md state it. Monodepth2 puts
@@ -104,6 +110,10 @@ HELP_TEXTS = {
                   "(train at the target's aspect: frames of another aspect are cropped, never squashed)",
     "hfov_deg": "horizontal field of view of the model's camera in degrees (0 = the training sequences' own); every "
                 "frame is resized by the focal ratio and centre-cropped to it",
+    "lr_schedule": "constant (the paper's) or step: the learning rate times --lr-decay from --lr-decay-at of the "
+                   "run's steps on (Monodepth2's decay for the last quarter)",
+    "lr_decay_at": "--lr-schedule step: the fraction of the run's steps after which the rate is decayed",
+    "lr_decay": "--lr-schedule step: the factor the rate is multiplied by",
     "max_steps": "stop after this many steps (0 = run all epochs)",
     "frame_offset": "frames between reference and matching images (0 = chosen per sequence from the poses)",
     "init": "checkpoint to start from (fine-tuning)",
@@ -173,6 +183,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     # range would fail late (a traceback from Adam, a NaN loss, a crash in a worker) instead of here.
     for flag, value, ok, rule in (
             ("--lr", cfg.lr, cfg.lr > 0, "a positive learning rate such as 2e-4"),
+            ("--lr-decay-at", cfg.lr_decay_at, 0 <= cfg.lr_decay_at <= 1, "a fraction of the run between 0 and 1"),
+            ("--lr-decay", cfg.lr_decay, 0 < cfg.lr_decay <= 1, "a factor above 0 and at most 1"),
             ("--beta1", cfg.beta1, 0 <= cfg.beta1 < 1, "at least 0 and below 1"),
             ("--beta2", cfg.beta2, 0 <= cfg.beta2 < 1, "at least 0 and below 1"),
             ("--ssim-alpha", cfg.ssim_alpha, 0 <= cfg.ssim_alpha <= 1, "between 0 and 1"),
@@ -207,6 +219,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError("--batch-size and --epochs must be at least 1, --max-steps and --frame-offset at least 0")
     if cfg.device not in ("auto", "cpu", "cuda"):
         raise UserError(f"--device {cfg.device} is not one of auto, cpu, cuda")
+    if cfg.lr_schedule not in LR_SCHEDULES:
+        raise UserError(f"--lr-schedule {cfg.lr_schedule} is not one of {', '.join(LR_SCHEDULES)}")
     if cfg.precision not in PRECISIONS:
         raise UserError(f"--precision {cfg.precision} is not one of {', '.join(PRECISIONS)}")
     if cfg.supervision not in SUPERVISION_MODES:

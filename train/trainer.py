@@ -29,6 +29,7 @@ from train.objective import ObjectiveSettings, training_loss
 from train.precision import resolve_precision
 from train.resnet import load_imagenet_weights
 from train.runlog import MetricsLog, plot_curves, progress_line
+from train.schedule import learning_rate, set_learning_rate
 
 LOGGED_LOSSES = ("loss", "photometric", "smoothness", "depth", "pose")
 # Settings that may change between a run and its --resume (they do not change the numbers).
@@ -394,10 +395,12 @@ def _train(cfg: TrainConfig, procs: Processes, device: torch.device, log) -> Pat
                                 f"{kept}: lower --lr or check the data")
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
+            set_learning_rate(optimizer, learning_rate(cfg.lr, cfg.lr_schedule, step, total_steps,
+                                                       cfg.lr_decay_at, cfg.lr_decay))
             optimizer.step()
             step, position = step + 1, positions.stop
             dt = time.perf_counter() - t0
-            record = {"kind": "train", "step": step, "epoch": epoch,
+            record = {"kind": "train", "step": step, "epoch": epoch, "lr": optimizer.param_groups[0]["lr"],
                       **{k: float(v) for k, v in zip(LOGGED_LOSSES, reported)}, "triplets_per_s": len(positions) / dt}
             if procs.is_main:
                 metrics.append(record)
