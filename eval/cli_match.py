@@ -31,6 +31,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--camera-only", action="store_true",
                         help="match the camera and the depth range only; the base plan's flights stay (to measure "
                              "what each part of the match is worth)")
+    parser.add_argument("--match-brightness", action="store_true",
+                        help="also meter every rendered frame to the photos' mean CIE L* (render metering_lightness) "
+                             "instead of the fixed exposure")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -80,7 +83,7 @@ def table(doc: dict) -> str:
 
 
 def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
-               worlds: int = 12, log=print, camera_only: bool = False) -> dict:
+               worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
     from eval.match.write_plan import matched_plan, write_plan
@@ -99,13 +102,13 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         run_sfm_where_missing(real, log)
     target = measure_target(real, log)
     stem = out_path.stem.lower().replace("_", "-")
-    plan = matched_plan(target, base_raw, resolution, name or stem, camera_only)
+    plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
     header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
               *import_commands(real),
               "  scenegen match-real " + " ".join(real) + (" --sfm" if sfm else "") + f" --out {out}"
               + (f" --base {base}" if base else "") + (f" --resolution {resolution}" if resolution else "")
-              + (" --camera-only" if camera_only else ""),
+              + (" --camera-only" if camera_only else "") + (" --match-brightness" if match_brightness else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
@@ -128,7 +131,7 @@ def run(args) -> int:
     if args.worlds < 0:
         raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
     doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds,
-                     camera_only=args.camera_only)
+                     camera_only=args.camera_only, match_brightness=args.match_brightness)
     print(table(doc))
     if doc.get("synthetic", {}).get("failed"):
         print(f"{len(doc['synthetic']['failed'])} sampled worlds could not be flown: {doc['synthetic']['failed'][0]}")

@@ -13,6 +13,7 @@ import numpy as np
 from render import camera_effects as fx
 from render.camera_options import CameraOptions
 from render.lens_distortion import DistortedCamera, LensDistortion
+from render.metering import metered_exposure
 from render.postfx import display_transform
 from scenegen.camera import Intrinsics
 
@@ -56,6 +57,8 @@ class CameraModel:
         rgb = rgb_linear
         if self.vignette is not None:
             rgb = rgb * self.vignette
+        if o.metering_lightness > 0:     # through the lens, before the drift of the gains: what the meter sees
+            exposure = metered_exposure(rgb, o.metering_lightness)
         g = self.gains(timestamp)
         if g is not None:
             rgb = rgb * np.float32(g.exposure) * np.asarray(g.white_balance, np.float32)
@@ -74,10 +77,12 @@ class CameraModel:
             "preset": o.camera, "hfov_deg": self.intr.hfov_deg,
             "diagonal_fov_deg": float(np.degrees(2 * np.arctan(np.hypot(self.intr.width, self.intr.height)
                                                                / (2 * self.intr.fx)))),
-            "order": ["lens distortion", "vignetting", "exposure and white-balance gains", "sensor noise",
+            "order": ["lens distortion", "vignetting"] + (["metering"] if o.metering_lightness else []) + [
+                      "exposure and white-balance gains", "sensor noise",
                       "display transform", "jpeg"],
             "distortion": self.lens.to_json() if self.lens else None,
             "engine_canvas": self.engine_intrinsics.to_json() if self.distorted else None,
+            "metering": {"mean_lightness": o.metering_lightness, "replaces": "--exposure"} if o.metering_lightness else None,
             "vignetting": {"corner_light_loss": o.vignetting, "law": "cos^4, scaled to the corner"} if o.vignetting else None,
             "auto_exposure": {"stops_std": o.auto_exposure, "white_balance_stops_std": o.auto_white_balance,
                               "drift_hz": list(fx.DRIFT_HZ), "per_frame": "cameras.json frames[].exposure_gain, "

@@ -43,6 +43,7 @@ class CameraOptions:
     """Fields of RenderConfig (so flags of `scenegen render` and keys of its TOML file)."""
 
     camera: str = "pinhole"             # preset: pinhole (of --hfov-deg or --focal-mm) or phantom3
+    metering_lightness: float = 0.0     # > 0: each frame exposed to this mean CIE L* (render/metering.py), not --exposure
     auto_exposure: float = 0.0          # frame-to-frame exposure variation, standard deviation in stops
     auto_white_balance: float = 0.0     # frame-to-frame white-balance variation, standard deviation in stops
     vignetting: float = 0.0             # share of light lost in the image corners (0.3: corners 30 % darker)
@@ -73,7 +74,8 @@ class CameraOptions:
         for flag, value, low, high in (("--auto-exposure", self.auto_exposure, 0.0, 3.0),
                                        ("--auto-white-balance", self.auto_white_balance, 0.0, 1.0),
                                        ("--vignetting", self.vignetting, 0.0, 0.95),
-                                       ("--iso", self.iso, 25.0, 102400.0)):
+                                       ("--iso", self.iso, 25.0, 102400.0),
+                                       ("--metering-lightness", self.metering_lightness, 0.0, 99.0)):
             if not low <= value <= high:
                 raise UserError(f"{flag} must be between {low:g} and {high:g}, got {value:g}")
         if not (self.jpeg_quality == 0 or 1 <= self.jpeg_quality <= 100):

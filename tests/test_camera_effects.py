@@ -42,7 +42,8 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
     d = to_json(cfg)
     for key in ("out", "export_mesh", "overwrite", *(f.name for f in fields(CameraOptions))):
         d.pop(key)
-    d["flight"].pop("climb_to_clear")       # a flight option added later, left off in the same way
+    d["flight"].pop("climb_to_clear")       # flight options added later, left off in the same way
+    d["flight"].pop("roll_deg")
     assert cfg.fingerprint() == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert RenderConfig(scene="urban", seed=3, vignetting=0.2).fingerprint() != cfg.fingerprint()
     climbing = RenderConfig(scene="urban", seed=3)
@@ -101,6 +102,26 @@ def test_with_every_effect_off_the_frame_is_the_plain_display_transform():
     assert out_rgb is rgb and out_depth is depth
     np.testing.assert_array_equal(cam.develop(rgb, 0, 0.0, 1.3), display_transform(rgb, 1.3))
     assert cam.frame_record(0.0) == {} and cam.engine_intrinsics == INTR
+
+
+def test_metering_exposes_every_frame_to_the_target_lightness():
+    import cv2
+
+    from render.metering import metered_exposure
+
+    cam = CameraModel(CameraOptions(metering_lightness=50.0), INTR, seed=0)
+    rng = np.random.default_rng(3)
+    dark, bright = rng.uniform(0, 0.05, (72, 96, 3)), rng.uniform(0, 3.0, (72, 96, 3))
+    for rgb in (dark.astype(np.float32), bright.astype(np.float32)):
+        out = cam.develop(rgb, 0, 0.0, 1.0)
+        lab = cv2.cvtColor(out.astype(np.float32) / 255.0, cv2.COLOR_RGB2Lab)
+        assert lab[..., 0].mean() == pytest.approx(50.0, abs=0.7)            # as eval's colour statistics read it
+        np.testing.assert_array_equal(out, cam.develop(rgb, 0, 0.0, 4.0))    # metering replaces --exposure
+    assert metered_exposure(dark, 50.0) > 10 * metered_exposure(bright, 50.0)
+    assert metered_exposure(np.zeros((8, 8, 3)), 50.0) == pytest.approx(2.0 ** 8)     # black: the range's end
+    assert cam.describe()["metering"]["mean_lightness"] == 50.0 and "metering" in cam.describe()["order"]
+    with pytest.raises(UserError, match="--metering-lightness"):
+        RenderConfig(metering_lightness=120.0).validate()
 
 
 def test_lens_rays_round_trip_through_the_distortion_model():

@@ -72,6 +72,16 @@ def test_the_bank_of_the_photos_becomes_the_flights_roll_range():
     parse_plan(plan, "the written plan")
 
 
+def test_the_brightness_of_the_photos_becomes_the_plans_metering_when_asked():
+    target = {"aspect": 4 / 3, "hfov_deg": 70.0, "colour": {"mean_L": 54.93}}
+    assert "metering_lightness" not in matched_plan(target)["render"]
+    plan = matched_plan(target, match_brightness=True)
+    assert plan["render"]["metering_lightness"] == 54.9
+    parse_plan(plan, "the written plan")
+    with pytest.raises(UserError, match="brightness"):
+        matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, match_brightness=True)
+
+
 def test_bad_inputs_are_one_sentence(tmp_path):
     with pytest.raises(UserError, match="does not exist"):
         match_real([str(tmp_path / "nothing")], str(tmp_path / "p.toml"), log=lambda m: None)

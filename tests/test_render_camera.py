@@ -20,16 +20,33 @@ BASE = ["render", "--camera", "phantom3", "--resolution", "64x48", "--samples", 
 EFFECTS = ["--auto-exposure", "0.5", "--auto-white-balance", "0.1", "--vignetting", "0.4", "--sensor-noise",
            "--iso", "3200", "--jpeg-quality", "60"]
 LENS = [-0.15, 0.03, 0.001, -0.0005]
+METERED_L = 40.0
 
 
 @pytest.fixture(scope="module")
 def renders(tmp_path_factory):
     root = tmp_path_factory.mktemp("camera")
-    out = {"plain": root / "plain", "effects": root / "effects", "lens": root / "lens"}
+    out = {"plain": root / "plain", "effects": root / "effects", "lens": root / "lens", "metered": root / "metered"}
     assert main(BASE + ["--out", str(out["plain"])]) == 0
     assert main(BASE + EFFECTS + ["--out", str(out["effects"])]) == 0
     assert main(BASE + ["--distortion", *map(str, LENS), "--export-mesh", "--out", str(out["lens"])]) == 0
+    assert main(BASE + ["--metering-lightness", str(METERED_L), "--out", str(out["metered"])]) == 0
     return out
+
+
+def _mean_lightness(rgb: np.ndarray) -> float:
+    import cv2
+
+    return float(cv2.cvtColor(rgb.astype(np.float32) / 255.0, cv2.COLOR_RGB2Lab)[..., 0].mean())
+
+
+def test_metered_frames_have_the_asked_brightness_and_the_same_depth(renders):
+    plain, metered = read_sequence(renders["plain"]), read_sequence(renders["metered"])
+    for i in range(len(plain)):
+        np.testing.assert_array_equal(plain.depth(i), metered.depth(i))
+        assert _mean_lightness(metered.rgb(i)) == pytest.approx(METERED_L, abs=1.0)
+        assert abs(_mean_lightness(plain.rgb(i)) - METERED_L) > 3.0        # the fixed exposure gives another
+    assert json.loads((renders["metered"] / "meta.json").read_text())["camera"]["metering"]["mean_lightness"] == METERED_L
 
 
 def test_effects_leave_depth_and_poses_unchanged_and_change_the_pixels(renders):

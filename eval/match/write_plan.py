@@ -104,9 +104,10 @@ def flight_envelope(target: dict) -> dict:
 
 
 def matched_plan(target: dict, base: dict | None = None, resolution: str = "", name: str = "",
-                 camera_only: bool = False) -> dict:
+                 camera_only: bool = False, match_brightness: bool = False) -> dict:
     """The plan document (a TOML-ready dict) for the target, keeping base's groups, seeds, frames and split
-    (camera_only: and its flights: only the camera and the depth range follow the target)."""
+    (camera_only: and its flights: only the camera and the depth range follow the target; match_brightness: every
+    frame is metered to the target's mean L*)."""
     base = dict(base or DEFAULT_PLAN)
     render = dict(base.get("render", {}))
     size = resolution or training_size(target["aspect"], _pixels(render.get("resolution", "192x96")))
@@ -115,6 +116,10 @@ def matched_plan(target: dict, base: dict | None = None, resolution: str = "", n
                   else round(float(hfov), 2), max_depth=nice_max_depth(target))
     for key in ("focal_mm", "sensor_mm", "camera", "flight_preset"):   # the measured camera and envelope decide
         render.pop(key, None)
+    if match_brightness:
+        if not (target.get("colour") or {}).get("mean_L"):
+            raise UserError("--match-brightness: the brightness of the photos could not be measured")
+        render["metering_lightness"] = round(float(target["colour"]["mean_L"]), 1)
     if target.get("distortion"):
         d = target["distortion"]
         render["distortion"] = [float(d[k]) for k in ("k1", "k2", "p1", "p2")] if isinstance(d, dict) else list(d)
