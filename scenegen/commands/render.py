@@ -23,7 +23,7 @@ _HELP_TEXTS = {
     "texture_size": "pixels per side of each procedural texture", "device": "auto, cpu or gpu",
     "exposure": "display exposure multiplier",
     "camera": "camera preset: pinhole (of --hfov-deg or --focal-mm) or phantom3 (DJI Phantom 3 Pro: 94 deg diagonal, 4:3)",
-    "metering_lightness": "meter every frame to this mean CIE L* (0-99; real survey photos: about 50-55) instead "
+    "metering_lightness": "meter every frame to this mean CIE L* (0-99; the lewis photos: 55, caliterra: 32) instead "
                           "of the fixed --exposure (0 = off)",
     "auto_exposure": "per-frame exposure drift, standard deviation in stops (0 = off)",
     "auto_white_balance": "per-frame white-balance drift, standard deviation in stops (0 = off)",
