@@ -1,0 +1,116 @@
+"""How far the realism figures move with the worlds that happen to be drawn: disjoint draws of N synthetic sequences
+from a pool (a dataset's sequences/ folder, or any sequence folders), each measured against the same real photos by
+`scenegen realism`'s own measurement (eval/realism/measure.py), with the spread over draws printed beside the spread
+over classifier seeds. A protocol is large enough when independent draws agree within their seed spread (issue 17:
+two protocols on different world seeds disagreed by 4x in FWD).
+
+    .venv/bin/python bench/realism_draws.py --pool data/domain-gap/quick/lewis_syn/sequences --worlds 6 12 \\
+        --draws 3 --seeds 2 --out reports/realism-draws.json
+
+Every draw holds each scene x trajectory kind of the pool as evenly as the pool allows (sequence names start with
+<scene>-<trajectory>-), and draws of one size never share a sequence.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from eval.realism.classifier import ClassifierSettings  # noqa: E402
+from eval.realism.crops import CropSettings  # noqa: E402
+from eval.realism.measure import RealismSettings, measure_realism  # noqa: E402
+from scenegen.atomic import atomic_write_json  # noqa: E402
+from scenegen.errors import UserError  # noqa: E402
+
+REAL = ("../shared/data/real/lewis/images", "../shared/data/real/caliterra/images")
+FIGURES = ("fwd", "classifier_accuracy")
+
+
+def stratified_order(folders: list[Path], seed: int) -> list[Path]:
+    """The pool shuffled within each kind (the name up to the world seed), then dealt kind by kind in turn, so that
+    any run of consecutive folders holds every kind as evenly as possible."""
+    kinds = defaultdict(list)
+    for f in sorted(folders):
+        kinds["-".join(f.name.split("-")[:2])].append(f)
+    rng = np.random.default_rng(seed)
+    queues = [list(rng.permutation(np.array(v, dtype=object))) for _, v in sorted(kinds.items())]
+    order = []
+    while any(queues):
+        for q in queues:
+            if q:
+                order.append(q.pop())
+    return order
+
+
+def draws_of(order: list[Path], worlds: int, draws: int) -> list[list[Path]]:
+    if worlds * draws > len(order):
+        raise UserError(f"{draws} disjoint draws of {worlds} worlds need {worlds * draws} sequences; the pool has "
+                        f"{len(order)}")
+    return [order[k * worlds:(k + 1) * worlds] for k in range(draws)]
+
+
+def spread(values: list[float]) -> float:
+    return float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pool", nargs="+", required=True, help="a folder of sequence folders, or sequence folders")
+    ap.add_argument("--worlds", type=int, nargs="+", default=[6, 12], help="sequences per draw (one row each)")
+    ap.add_argument("--draws", type=int, default=3, help="disjoint draws per size")
+    ap.add_argument("--seeds", type=int, default=2, help="crop and classifier seeds per draw")
+    ap.add_argument("--crops-per-image", type=int, default=CropSettings().per_image)
+    ap.add_argument("--classifier-steps", type=int, default=ClassifierSettings().steps)
+    ap.add_argument("--real", nargs="+", default=list(REAL))
+    ap.add_argument("--shuffle-seed", type=int, default=0)
+    ap.add_argument("--out", help="write every draw's realism figures to this JSON file")
+    args = ap.parse_args()
+    pool = [Path(p) for p in args.pool]
+    if len(pool) == 1 and not (pool[0] / "cameras.json").is_file():
+        pool = [p for p in pool[0].iterdir() if (p / "cameras.json").is_file()]
+    order = stratified_order(pool, args.shuffle_seed)
+    settings = RealismSettings(crop=CropSettings(per_image=args.crops_per_image),
+                               classifier=ClassifierSettings(steps=args.classifier_steps), seeds=args.seeds)
+    rows, doc = [], {"pool": [str(p) for p in pool], "settings": vars(args), "sizes": []}
+    for worlds in args.worlds:
+        results, draws = [], draws_of(order, worlds, args.draws)
+        for k, draw in enumerate(draws):
+            d, _ = measure_realism([str(p) for p in draw], args.real, settings, log=lambda m: None)
+            results.append(d)
+            print(f"{worlds} worlds, draw {k}: FWD {d['fwd']:.3f} ± {d['fwd_std']:.3f} (floor {d['fwd_floor']:.3f}), "
+                  f"classifier {d['classifier_accuracy']:.3f} ± {d['classifier_accuracy_std']:.3f} (floor "
+                  f"{d['classifier_floor']:.3f})", flush=True)
+        size = {"worlds": worlds, "draws": [{"sequences": [p.name for p in draw], **{
+            key: results[k][key] for key in ("fwd", "fwd_std", "fwd_floor", "classifier_accuracy",
+                                             "classifier_accuracy_std", "classifier_floor", "samples")}}
+            for k, draw in enumerate(draws)]}
+        for key in FIGURES:
+            size[f"{key}_over_draws"] = [float(np.mean([r[key] for r in results])), spread([r[key] for r in results])]
+            size[f"{key}_seed_spread"] = float(np.mean([r[f"{key}_std"] for r in results]))
+        doc["sizes"].append(size)
+        rows.append(size)
+    print("\n| worlds a draw | crops a side (FWD) | FWD: mean ± spread over draws | FWD: seed spread | classifier: mean "
+          "± spread over draws | classifier: seed spread |")
+    print("|---|---|---|---|---|---|")
+    for size in rows:
+        f, c = size["fwd_over_draws"], size["classifier_accuracy_over_draws"]
+        print(f"| {size['worlds']} | {size['draws'][0]['samples']['fwd_crops_per_side']} | {f[0]:.3f} ± {f[1]:.3f} | "
+              f"{size['fwd_seed_spread']:.3f} | {c[0]:.3f} ± {c[1]:.3f} | {size['classifier_accuracy_seed_spread']:.3f} |")
+    if args.out:
+        atomic_write_json(args.out, doc)
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)
