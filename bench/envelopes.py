@@ -1,4 +1,4 @@
-"""Benchmark of flight envelopes: each real target's camera, height above ground, pitch and depth (eval/match/target.py,
+"""Benchmark of flight envelopes: each real target's camera, height above ground, pitch, bank and depth (eval/match/target.py,
 from its GPS-scaled SfM) beside what each dataset plan's own flights produce (eval/match/synthetic.py, ray cast),
 as 5th / 50th / 95th percentiles. The table of BENCHMARKS.md "Depth envelopes" comes from here.
 
@@ -20,7 +20,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from eval.match.synthetic import measure_plan  # noqa: E402
 from eval.match.target import measure_target  # noqa: E402
 
-KEYS = ("depth_m", "height_m", "pitch_deg")
+KEYS = ("depth_m", "height_m", "pitch_deg", "bank_deg")
 
 
 def row(name: str, block: dict) -> str:
@@ -37,8 +37,8 @@ def main() -> None:
     args = parser.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     print("| set | hfov (deg) | aspect | depth (m) 5/50/95 | height above ground (m) | pitch below horizon (deg) "
-          "| max depth (m) |")
-    print("|---|---|---|---|---|---|---|")
+          "| bank about the axis (deg) | max depth (m) |")
+    print("|---|---|---|---|---|---|---|---|")
     for folder in args.real:
         print(row(f"real: {Path(folder).name}", measure_target([folder], log=lambda m: None)))
     for plan in args.plans:
