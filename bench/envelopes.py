@@ -1,6 +1,7 @@
-"""Benchmark of flight envelopes: each real target's camera, height above ground, pitch, bank and depth (eval/match/target.py,
-from its GPS-scaled SfM) beside what each dataset plan's own flights produce (eval/match/synthetic.py, ray cast),
-as 5th / 50th / 95th percentiles. The table of BENCHMARKS.md "Depth envelopes" comes from here.
+"""Benchmark of flight envelopes: each real target's camera, height above ground, pitch, bank and depth
+(eval/match/target.py, from its GPS-scaled SfM) beside what each dataset plan's own flights produce
+(eval/match/synthetic.py, ray cast), as 5th / 50th / 95th percentiles. The table of BENCHMARKS.md "Depth
+envelopes" comes from here.
 
     .venv/bin/python bench/envelopes.py --real data/real/lewis data/real/caliterra \\
         --plans plans/domain_gap.toml plans/lewis_matched.toml plans/caliterra_matched.toml plans/photo_randomised.toml

@@ -96,13 +96,14 @@ def main() -> int:
             size[f"{key}_seed_spread"] = float(np.mean([r[f"{key}_std"] for r in results]))
         doc["sizes"].append(size)
         rows.append(size)
-    print("\n| worlds a draw | crops a side (FWD) | FWD: mean ± spread over draws | FWD: seed spread | classifier: mean "
-          "± spread over draws | classifier: seed spread |")
+    print("\n| worlds a draw | crops a side (FWD) | FWD: mean ± spread over draws | FWD: seed spread "
+          "| classifier: mean ± spread over draws | classifier: seed spread |")
     print("|---|---|---|---|---|---|")
     for size in rows:
         f, c = size["fwd_over_draws"], size["classifier_accuracy_over_draws"]
-        print(f"| {size['worlds']} | {size['draws'][0]['samples']['fwd_crops_per_side']} | {f[0]:.3f} ± {f[1]:.3f} | "
-              f"{size['fwd_seed_spread']:.3f} | {c[0]:.3f} ± {c[1]:.3f} | {size['classifier_accuracy_seed_spread']:.3f} |")
+        crops = size["draws"][0]["samples"]["fwd_crops_per_side"]
+        print(f"| {size['worlds']} | {crops} | {f[0]:.3f} ± {f[1]:.3f} | {size['fwd_seed_spread']:.3f} "
+              f"| {c[0]:.3f} ± {c[1]:.3f} | {size['classifier_accuracy_seed_spread']:.3f} |")
     if args.out:
         atomic_write_json(args.out, doc)
     return 0

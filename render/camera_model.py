@@ -82,7 +82,8 @@ class CameraModel:
                       "display transform", "jpeg"],
             "distortion": self.lens.to_json() if self.lens else None,
             "engine_canvas": self.engine_intrinsics.to_json() if self.distorted else None,
-            "metering": {"mean_lightness": o.metering_lightness, "replaces": "--exposure"} if o.metering_lightness else None,
+            "metering": ({"mean_lightness": o.metering_lightness, "replaces": "--exposure"}
+                         if o.metering_lightness else None),
             "vignetting": {"corner_light_loss": o.vignetting, "law": "cos^4, scaled to the corner"} if o.vignetting else None,
             "auto_exposure": {"stops_std": o.auto_exposure, "white_balance_stops_std": o.auto_white_balance,
                               "drift_hz": list(fx.DRIFT_HZ), "per_frame": "cameras.json frames[].exposure_gain, "

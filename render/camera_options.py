@@ -43,7 +43,7 @@ class CameraOptions:
     """Fields of RenderConfig (so flags of `scenegen render` and keys of its TOML file)."""
 
     camera: str = "pinhole"             # preset: pinhole (of --hfov-deg or --focal-mm) or phantom3
-    metering_lightness: float = 0.0     # > 0: each frame exposed to this mean CIE L* (render/metering.py), not --exposure
+    metering_lightness: float = 0.0     # > 0: every frame exposed to this mean CIE L* (render/metering.py)
     auto_exposure: float = 0.0          # frame-to-frame exposure variation, standard deviation in stops
     auto_white_balance: float = 0.0     # frame-to-frame white-balance variation, standard deviation in stops
     vignetting: float = 0.0             # share of light lost in the image corners (0.3: corners 30 % darker)
