@@ -67,6 +67,7 @@ class PlanRunner:
         self.checkpoints: dict[tuple[str, int], Path] = {}
         self.predictors: dict[tuple[str, int], object] = {}
         self.commands: list[str] = []
+        self.flip_average = False          # test-time flip averaging of every model (bench/camera_study.py)
 
     # -- data --------------------------------------------------------------------------------------
     def prepare_data(self) -> None:
@@ -212,7 +213,7 @@ class PlanRunner:
         from train.inference import load_predictor
 
         if (name, i) not in self.predictors:
-            self.predictors[(name, i)] = load_predictor(self.checkpoint(name, i), "cpu")
+            self.predictors[(name, i)] = load_predictor(self.checkpoint(name, i), "cpu", self.flip_average)
         return self.predictors[(name, i)]
 
 

@@ -70,6 +70,12 @@ def test_eval_command_writes_metrics_json(synthetic, tmp_path, capsys):
     assert ISSUE_KEYS <= set(doc["aggregate"]["boxes"]) and doc["aggregate"]["boxes"]["n_images"] == 4
     assert {"sequence", "frame", "delta_1.25", "n_pixels"} <= set(doc["per_image"][0])
     assert "ground_plane" in capsys.readouterr().out
+    assert doc["source"]["flip_average"] is False
+    assert main(["eval", "--checkpoint", str(ckpt), "--data", str(synthetic), "--out", str(tmp_path / "flip"),
+                 "--flip-average"]) == 0
+    flipped = json.loads((tmp_path / "flip" / "metrics.json").read_text())
+    assert flipped["source"]["flip_average"] is True
+    assert flipped["aggregate"]["boxes"]["n_images"] == 4
 
 
 @pytest.mark.torch

@@ -156,3 +156,23 @@ def test_the_same_world_at_50_and_80_degrees_gives_consistent_depth():
 
     assert disagreement(RayNetwork(cam)) < 0.01
     assert disagreement(RayNetwork(cam, squash=True)) > 0.05
+
+
+def test_flip_averaged_depth_is_mirror_equivariant():
+    """With test-time flip averaging, the depth of a mirrored image is exactly the mirrored depth of the image (a
+    plain network's is not), and each pixel's depth is the geometric mean of the plain depths of the image and of
+    its mirror image, mirrored back."""
+    torch.manual_seed(0)
+    cam = ModelCamera.from_hfov(70.0, 128, 64)
+    predictor = DepthPredictor(DepthPoseModel(), (128, 64), camera=cam)
+    rng = np.random.default_rng(3)
+    mesh, texture = box_world(rng), SolidTexture(rng)
+    intr = cam.intrinsics()
+    rgb, _ = raycast_frame(mesh, texture, intr, look_at([40.0, -30.0, 35.0], [5.0, 0.0, 0.0]))
+    mirror = np.ascontiguousarray(rgb[:, ::-1])
+    plain, plain_mirror = predictor.predict(rgb, intr), predictor.predict(mirror, intr)
+    assert np.max(np.abs(plain_mirror[:, ::-1] - plain) / plain) > 1e-3       # the untrained net is not symmetric
+    predictor.flip_average = True
+    averaged, averaged_mirror = predictor.predict(rgb, intr), predictor.predict(mirror, intr)
+    np.testing.assert_allclose(averaged_mirror[:, ::-1], averaged, rtol=1e-6)
+    np.testing.assert_allclose(averaged, np.sqrt(plain * plain_mirror[:, ::-1]), rtol=1e-4)

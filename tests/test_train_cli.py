@@ -182,6 +182,10 @@ def test_predict_writes_exr_and_png_at_input_size(tmp_path, checkpoint):
     assert depth.shape == (50, 70) and depth.dtype == np.float32 and (depth >= 0.1).all() and (depth <= 100).all()
     colour = Image.open(tmp_path / "p" / "color" / "frame_a.png")
     assert colour.height == 50 and colour.width > 70  # the colour bar is appended on the right
+    assert main(["predict", "--checkpoint", str(checkpoint), "--images", str(images), "--out", str(tmp_path / "f"),
+                 "--flip-average"]) == 0
+    flipped = read_depth_exr(tmp_path / "f" / "depth" / "frame_a.exr")
+    assert flipped.shape == (50, 70) and (flipped >= 0.1).all() and not np.array_equal(flipped, depth)
 
 
 def test_onnx_export_matches_pytorch(tmp_path, checkpoint):

@@ -29,12 +29,16 @@ def add_arguments(parser) -> None:
                              "cameras.json or the photos' EXIF)")
     camera.add_argument("--hfov-deg", type=float, default=0.0, metavar="DEG",
                         help="the images' horizontal field of view (instead of --focal-px)")
+    parser.add_argument("--flip-average", action="store_true",
+                        help="also show the model each image mirrored and average the two depths (test-time "
+                             "post-processing; twice the inference time)")
     parser.add_argument("--colorbar", action="store_true", help="add a colour bar (metres) to the PNGs")
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"], help="default: cpu")
 
 
 def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool = False, device: str = "cpu",
-                   log=print, onnx: str | None = None, focal_px: float = 0.0, hfov_deg: float = 0.0) -> list[Path]:
+                   log=print, onnx: str | None = None, focal_px: float = 0.0, hfov_deg: float = 0.0,
+                   flip_average: bool = False) -> list[Path]:
     from train.colormap import colorize_depth, depth_range, with_colorbar
     from train.image_cameras import FolderCameras
     from train.inference import OnnxPredictor, load_predictor
@@ -48,6 +52,7 @@ def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool
     if not paths:
         raise UserError(f"folder {folder} holds no images (.jpg, .png, .tif)")
     predictor = OnnxPredictor(onnx) if onnx else load_predictor(checkpoint, device)
+    predictor.flip_average = flip_average
     cameras = FolderCameras(folder, focal_px, hfov_deg)
     if predictor.camera is None:
         log("the model records no camera (trained before cameras were recorded): images are resized to its "
@@ -78,5 +83,5 @@ def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool
 
 def run(args) -> int:
     predict_folder(args.checkpoint, args.images, args.out, args.colorbar, args.device, onnx=args.onnx,
-                   focal_px=args.focal_px, hfov_deg=args.hfov_deg)
+                   focal_px=args.focal_px, hfov_deg=args.hfov_deg, flip_average=args.flip_average)
     return 0

@@ -35,11 +35,13 @@ class CameraAwarePredictor:
 
     ``resolution`` is the model's (W, H); ``camera`` its ModelCamera, or None for a checkpoint that records none
     (trained before cameras were recorded: such a model is shown images squashed to its size, as it was trained).
-    Subclasses give ``_depth((B, 3, H, W) canvas) -> (B, 1, H, W) depth``."""
+    Subclasses give ``_depth((B, 3, H, W) canvas) -> (B, 1, H, W) depth``. With ``flip_average`` every canvas is
+    also shown mirrored and the two depths are averaged (below)."""
 
     resolution: tuple[int, int]
     camera: ModelCamera | None
     device = torch.device("cpu")
+    flip_average = False
 
     def placement_for(self, width: int, height: int, intrinsics: Intrinsics | None = None) -> Placement:
         """The placement of a (width x height) image of camera `intrinsics` (None: unknown focal length: the model's
@@ -55,6 +57,17 @@ class CameraAwarePredictor:
     def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
 
+    def canvas_depth(self, canvas: torch.Tensor) -> torch.Tensor:
+        """(B, 3, H, W) canvas -> (B, 1, H, W) depth; with ``flip_average``, the geometric mean of the depth of the
+        canvas and the mirrored depth of the mirrored canvas (Monodepth2's test-time post-processing, averaged in
+        log depth so that it commutes with median scaling, and without its edge ramps: a monocular model has no
+        stereo occlusion border). The result is exactly mirror-equivariant; the model was trained with flips."""
+        depth = self._depth(canvas)
+        if not self.flip_average:
+            return depth
+        mirrored = self._depth(canvas.flip(-1)).flip(-1)
+        return torch.exp(0.5 * (torch.log(depth.float()) + torch.log(mirrored.float())))
+
     @torch.no_grad()
     def predict_batch_seen(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None
                            ) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -63,7 +76,7 @@ class CameraAwarePredictor:
             return []
         x = images_to_tensor(images, self.device)
         p = self.placement_for(x.shape[-1], x.shape[-2], intrinsics)
-        depth, seen = depth_to_input(self._depth(place_images(x, p)), p)
+        depth, seen = depth_to_input(self.canvas_depth(place_images(x, p)), p)
         return [(d[0].float().cpu().numpy().astype(np.float32), s[0].cpu().numpy()) for d, s in zip(depth, seen)]
 
     def predict_batch(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None) -> list[np.ndarray]:
@@ -112,12 +125,14 @@ def checkpoint_camera(record: dict) -> ModelCamera | None:
     return ModelCamera.from_json(record["camera"]) if record.get("camera") else None
 
 
-def load_predictor(checkpoint_path: str | Path, device: str = "cpu") -> DepthPredictor:
+def load_predictor(checkpoint_path: str | Path, device: str = "cpu", flip_average: bool = False) -> DepthPredictor:
     """Load best.pt / last.pt of a run for inference; another architecture or a corrupt file -> UserError."""
     record = load_checkpoint(checkpoint_path)
     model = model_from_checkpoint(record, checkpoint_path)
     meta = {k: v for k, v in record.items() if k not in ("model", "optimizer", "rng")}
-    return DepthPredictor(model, tuple(record["resolution"]), device, meta, checkpoint_camera(record))
+    predictor = DepthPredictor(model, tuple(record["resolution"]), device, meta, checkpoint_camera(record))
+    predictor.flip_average = flip_average
+    return predictor
 
 
 class OnnxPredictor(CameraAwarePredictor):
