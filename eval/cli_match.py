@@ -58,7 +58,11 @@ def import_commands(real: list[str]) -> list[str]:
             meta = json.loads((Path(folder) / "meta.json").read_text())
         except (OSError, ValueError):
             continue
-        if meta.get("kind") == "real" and meta.get("source"):
+        if meta.get("kind") == "real" and isinstance(meta.get("source"), list):   # a domain-gap plan's sequence
+            parents = sorted({str(Path(p).parent) for p in meta["source"]})
+            lines.append(f"  {folder}: {len(meta['source'])} photos of {', '.join(parents)}, made by a domain-gap "
+                         f"plan's [sequences] entry (eval/real_fixture.py) with `scenegen gt-real`")
+        elif meta.get("kind") == "real" and meta.get("source"):
             size = (meta.get("import_config") or {}).get("resolution")
             lines.append(f"  scenegen import-real {meta['source']}" + (f" --resolution {size}" if size else "")
                          + f" --out {folder}")

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from eval.cli_match import match_real
+from eval.cli_match import import_commands, match_real
 from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
 from eval.match.write_plan import matched_plan, training_size
 from scenegen.camera import look_at
@@ -33,6 +33,12 @@ def test_pitch_and_roll_of_known_poses():
     assert bank_deg(np.stack([down30, banked])) == pytest.approx([0.0, 10.0], abs=1e-6)
     assert roll_deg(banked[None])[0] == pytest.approx(np.degrees(np.arcsin(np.sin(turn) * np.cos(np.radians(30)))))
     assert np.isnan(bank_deg(nadir[None])[0])                  # straight down, bank and heading are one turn
+    down80 = look_at(eye, eye + [np.cos(np.radians(80)), 0.0, -np.sin(np.radians(80))])
+    down55 = look_at(eye, eye + [np.cos(np.radians(55)), 0.0, -np.sin(np.radians(55))])
+    for pose in (down80, down55):
+        pose[:3, :3] = pose[:3, :3] @ about_axis
+    near_nadir, oblique = bank_deg(np.stack([down80, down55]))
+    assert np.isnan(near_nadir) and oblique == pytest.approx(10.0, abs=1e-6)    # a nadir survey's tilt is no bank
     assert percentiles([np.nan, 1.0, 2.0, 3.0])[1] == 2.0 and percentiles([]) is None
 
 
@@ -150,3 +156,14 @@ def test_without_poses_it_says_what_it_could_not_measure(tmp_path):
     assert doc["target"]["pitch_deg"] is None and any("height above ground" in m for m in lines)
     plan = load_toml(tmp_path / "plan.toml")
     assert "flight" not in plan and plan["render"]["hfov_deg"] == pytest.approx(65.24, abs=0.1)
+
+
+def test_plan_header_names_how_each_real_folder_was_made(tmp_path):
+    imported, planned = tmp_path / "imported", tmp_path / "planned"
+    for folder, meta in ((imported, {"kind": "real", "source": "photos/site", "import_config": {"resolution": "512x384"}}),
+                         (planned, {"kind": "real", "source": ["photos/a/1.jpg", "photos/a/2.jpg"]})):
+        folder.mkdir()
+        (folder / "meta.json").write_text(json.dumps(meta))
+    lines = import_commands([str(imported), str(planned), str(tmp_path / "missing")])
+    assert lines[0] == f"  scenegen import-real photos/site --resolution 512x384 --out {imported}"
+    assert lines[1].startswith(f"  {planned}: 2 photos of photos/a,") and len(lines) == 2

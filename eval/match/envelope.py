@@ -13,7 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 PERCENTILES = (5, 50, 95)
-NADIR_DEG = 5.0
+# Bank is measured only where the optical axis is at least this far from straight down. Near nadir, the heading of
+# the optical axis (the reference of the bank) is the direction of a small tilt, so a nadir survey photo's "bank" is
+# anything from -180 to 180 deg (caliterra, 79-88 deg below the horizon: 5th-95th percentile -159 to 154 deg) and
+# says nothing about the ground's ramp across the image, which is what a flight's bank changes.
+NADIR_DEG = 30.0
 
 
 def percentiles(values) -> list[float] | None:
@@ -68,7 +72,7 @@ def roll_deg(poses: np.ndarray) -> np.ndarray:
 def bank_deg(poses: np.ndarray) -> np.ndarray:
     """(N, 4, 4) camera-to-world -> (N,) degrees the image is turned about the optical axis (+: right edge up)
     from a level camera at the same heading and pitch; NaN for a camera within NADIR_DEG of straight down, where
-    heading and bank are one turn."""
+    heading and bank become one turn."""
     rot = np.asarray(poses)[:, :3, :3]
     bank = np.degrees(np.arctan2(rot[:, 2, 0], -rot[:, 2, 1]))
     return np.where(pitch_deg(poses) < 90.0 - NADIR_DEG, bank, np.nan)
