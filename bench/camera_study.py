@@ -56,12 +56,15 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
     parser.add_argument("--flip-average", action="store_true",
                         help="score every model with test-time flip averaging (train/inference.py)")
+    parser.add_argument("--checkpoint", choices=["best", "last"], default="best",
+                        help="score each run's best.pt (chosen on its validation worlds, the report's choice) or "
+                             "last.pt (the end of the run: where a decayed learning rate leaves it)")
     parser.add_argument("--out", help="write the scores (the report's group documents) to this JSON file")
     args = parser.parse_args()
     plan = load_plan(args.plan, args.budget)
     plan.narrow(args.models, args.tests)
     runner = PlanRunner(plan)
-    runner.flip_average = args.flip_average
+    runner.flip_average, runner.score_last = args.flip_average, args.checkpoint == "last"
     runner.prepare_data()
     runner.train_all(args.workers)
     scores = score_tests(runner, list(args.models), list(args.tests))
@@ -69,7 +72,8 @@ def main() -> None:
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         doc = {"plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
-               "tests": args.tests, "flip_average": args.flip_average, "groups": scores["groups"]}
+               "tests": args.tests, "flip_average": args.flip_average,
+               "checkpoint": args.checkpoint, "groups": scores["groups"]}
         Path(args.out).write_text(json.dumps(json_ready(doc), indent=1))
         print(f"\nwrote {args.out}")
 

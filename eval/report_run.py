@@ -68,6 +68,7 @@ class PlanRunner:
         self.predictors: dict[tuple[str, int], object] = {}
         self.commands: list[str] = []
         self.flip_average = False          # test-time flip averaging of every model (bench/camera_study.py)
+        self.score_last = False            # score each run's last.pt instead of its best.pt (bench/camera_study.py)
 
     # -- data --------------------------------------------------------------------------------------
     def prepare_data(self) -> None:
@@ -213,7 +214,9 @@ class PlanRunner:
         from train.inference import load_predictor
 
         if (name, i) not in self.predictors:
-            self.predictors[(name, i)] = load_predictor(self.checkpoint(name, i), "cpu", self.flip_average)
+            path = self.checkpoint(name, i)
+            path = path.with_name("last.pt") if self.score_last else path
+            self.predictors[(name, i)] = load_predictor(path, "cpu", self.flip_average)
         return self.predictors[(name, i)]
 
 
