@@ -32,13 +32,15 @@ def run_eval(checkpoint: str, data: list[str], out, max_frames: int = 0, raw: bo
     from train.inference import load_predictor
 
     sequences = [read_sequence(d) for d in data]   # bad folders fail before the model loads
-    predictor = load_predictor(checkpoint, device, flip_average)
+    predictor = load_predictor(checkpoint, device)
+    predictor.flip_average = flip_average
     raw = raw or predictor.metadata.get("config", {}).get("supervision") == "depth+pose"   # metric: unscaled too
     doc = evaluate(sequences, predictor_source(predictor), EvalSettings(also_raw=raw, max_frames=max_frames),
                    progress=log)
     doc["source"] = {"kind": "network", "checkpoint": str(checkpoint), "resolution": list(predictor.resolution),
-                     "metric": raw, "flip_average": flip_average, "note": "unscaled (metric) figures only on ground truth in metres: synthetic, or "
-                                            "real SfM depth scaled by GPS"}
+                     "metric": raw, "flip_average": flip_average,
+                     "note": "unscaled (metric) figures only on ground truth in metres: synthetic, or real SfM depth "
+                             "scaled by GPS"}
     doc["definitions"] = METRIC_DEFINITIONS
     write_metrics_doc(Path(out) / "metrics.json", doc)
     return doc

@@ -216,7 +216,9 @@ class PlanRunner:
         if (name, i) not in self.predictors:
             path = self.checkpoint(name, i)
             path = path.with_name("last.pt") if self.score_last else path
-            self.predictors[(name, i)] = load_predictor(path, "cpu", self.flip_average)
+            predictor = load_predictor(path, "cpu")
+            predictor.flip_average = self.flip_average
+            self.predictors[(name, i)] = predictor
         return self.predictors[(name, i)]
 
 

@@ -160,8 +160,9 @@ def test_without_poses_it_says_what_it_could_not_measure(tmp_path):
 
 def test_plan_header_names_how_each_real_folder_was_made(tmp_path):
     imported, planned = tmp_path / "imported", tmp_path / "planned"
-    for folder, meta in ((imported, {"kind": "real", "source": "photos/site", "import_config": {"resolution": "512x384"}}),
-                         (planned, {"kind": "real", "source": ["photos/a/1.jpg", "photos/a/2.jpg"]})):
+    imported_meta = {"kind": "real", "source": "photos/site", "import_config": {"resolution": "512x384"}}
+    planned_meta = {"kind": "real", "source": ["photos/a/1.jpg", "photos/a/2.jpg"]}
+    for folder, meta in ((imported, imported_meta), (planned, planned_meta)):
         folder.mkdir()
         (folder / "meta.json").write_text(json.dumps(meta))
     lines = import_commands([str(imported), str(planned), str(tmp_path / "missing")])

@@ -125,14 +125,12 @@ def checkpoint_camera(record: dict) -> ModelCamera | None:
     return ModelCamera.from_json(record["camera"]) if record.get("camera") else None
 
 
-def load_predictor(checkpoint_path: str | Path, device: str = "cpu", flip_average: bool = False) -> DepthPredictor:
+def load_predictor(checkpoint_path: str | Path, device: str = "cpu") -> DepthPredictor:
     """Load best.pt / last.pt of a run for inference; another architecture or a corrupt file -> UserError."""
     record = load_checkpoint(checkpoint_path)
     model = model_from_checkpoint(record, checkpoint_path)
     meta = {k: v for k, v in record.items() if k not in ("model", "optimizer", "rng")}
-    predictor = DepthPredictor(model, tuple(record["resolution"]), device, meta, checkpoint_camera(record))
-    predictor.flip_average = flip_average
-    return predictor
+    return DepthPredictor(model, tuple(record["resolution"]), device, meta, checkpoint_camera(record))
 
 
 class OnnxPredictor(CameraAwarePredictor):
