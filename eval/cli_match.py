@@ -34,6 +34,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--match-brightness", action="store_true",
                         help="also meter every rendered frame to the photos' mean CIE L* (render metering_lightness) "
                              "instead of the fixed exposure")
+    parser.add_argument("--mixture", action="store_true",
+                        help="with several REAL folders: split the worlds between the targets, each flown with its own "
+                             "envelope, instead of one envelope covering all of them")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -69,6 +72,20 @@ def import_commands(real: list[str]) -> list[str]:
     return lines
 
 
+def target_labels(real: list[str]) -> list[str]:
+    """A group-name prefix for each real folder: its name in plan-name letters, made unique with _2, _3..."""
+    import re
+
+    labels = []
+    for folder in real:
+        label = re.sub(r"[^a-z0-9_]+", "_", Path(folder).resolve().name.lower()).strip("_") or "target"
+        n, unique = 2, label
+        while unique in labels:
+            unique, n = f"{label}_{n}", n + 1
+        labels.append(unique)
+    return labels
+
+
 def table(doc: dict) -> str:
     def cell(side, key):
         p = doc.get(side, {}).get(key)
@@ -87,16 +104,21 @@ def table(doc: dict) -> str:
 
 
 def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
-               worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False) -> dict:
+               worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False,
+               mixture: bool = False) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
-    from eval.match.write_plan import matched_plan, write_plan
+    from eval.match.write_plan import matched_plan, mixture_plan, write_plan
     from scenegen.config import load_toml
     from scenegen.dataset.plan import parse_plan
 
     out_path = Path(out)
     if out_path.suffix != ".toml":
         raise UserError(f"--out {out} must name a .toml file (the dataset plan to write)")
+    if mixture and len(real) < 2:
+        raise UserError("--mixture splits the worlds between several targets; give two or more REAL folders")
+    if mixture and camera_only:
+        raise UserError("--mixture flies each target's own envelope and --camera-only keeps the base's: choose one")
     base_raw = load_toml(base) if base else None
     if base_raw is not None:
         parse_plan(base_raw, f"plan {base}")            # a broken base is refused before any work
@@ -106,25 +128,43 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         run_sfm_where_missing(real, log)
     target = measure_target(real, log)
     stem = out_path.stem.lower().replace("_", "-")
-    plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
+    if mixture:
+        labels = target_labels(real)
+        each = {label: measure_target([folder], log) for label, folder in zip(labels, real)}
+        plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness)
+    else:
+        plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
     header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
               *import_commands(real),
               "  scenegen match-real " + " ".join(real) + (" --sfm" if sfm else "") + f" --out {out}"
               + (f" --base {base}" if base else "") + (f" --resolution {resolution}" if resolution else "")
-              + (" --camera-only" if camera_only else "") + (" --match-brightness" if match_brightness else ""),
+              + (" --camera-only" if camera_only else "") + (" --match-brightness" if match_brightness else "")
+              + (" --mixture" if mixture else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
         if target.get(key):
             header.append(f"  {label}: " + " / ".join(f"{v:.1f}" for v in target[key]))
     header += [f"  not measured: {line}" for line in target["not_measured"]]
+    if mixture:
+        header.append("Each target flies its own envelope in its share of the worlds (groups named after it): "
+                      + "; ".join(f"{label}: {block['frames']} frames, pitch " + (" / ".join(
+                          f"{v:.1f}" for v in block["pitch_deg"]) + " deg" if block["pitch_deg"] else "not measured")
+                          for label, block in each.items()))
     header += [f"Its own envelope beside the target's: {out_path.stem}.match.json (and match.json, the latest match "
                f"in this folder), {out_path.stem}.match.png."]
     write_plan(out_path, plan, header)
     doc = {"target": target, "plan": str(out_path), "base": base or None}
     if worlds > 0:
         doc["synthetic"] = measure_plan(out_path, worlds, log=log, gt_positions=target.get("gt_position_histogram"))
+    if mixture:     # each target beside the worlds flown for it
+        doc["targets"] = {label: {"target": block} for label, block in each.items()}
+        for label, block in each.items():
+            if worlds > 0:
+                doc["targets"][label]["synthetic"] = measure_plan(
+                    out_path, worlds, log=log, gt_positions=block.get("gt_position_histogram"),
+                    group_prefix=f"{label}-")
     for path in (out_path.with_name(f"{out_path.stem}.match.json"), out_path.with_name("match.json")):
         atomic_write_json(path, doc)
     match_figure(doc, out_path.with_name(f"{out_path.stem}.match.png"))
@@ -135,8 +175,10 @@ def run(args) -> int:
     if args.worlds < 0:
         raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
     doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds,
-                     camera_only=args.camera_only, match_brightness=args.match_brightness)
+                     camera_only=args.camera_only, match_brightness=args.match_brightness, mixture=args.mixture)
     print(table(doc))
+    for label, pair in doc.get("targets", {}).items():
+        print(f"\n{label} (its share of the worlds):\n" + table(pair))
     if doc.get("synthetic", {}).get("failed"):
         print(f"{len(doc['synthetic']['failed'])} sampled worlds could not be flown: {doc['synthetic']['failed'][0]}")
     print(f"wrote {args.out}, {Path(args.out).stem}.match.json and .match.png beside it")

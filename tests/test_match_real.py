@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from eval.cli_match import import_commands, match_real
+from eval.cli_match import import_commands, match_real, target_labels
 from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
-from eval.match.write_plan import matched_plan, training_size
+from eval.match.write_plan import matched_plan, mixture_plan, training_size
 from scenegen.camera import look_at
 from scenegen.config import load_toml
 from scenegen.dataset.plan import parse_plan
@@ -88,6 +88,24 @@ def test_the_brightness_of_the_photos_becomes_the_plans_metering_when_asked():
         matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, match_brightness=True)
 
 
+def test_a_mixture_flies_each_target_in_its_share_of_the_worlds():
+    oblique = {"aspect": 4 / 3, "hfov_deg": 71.0, "height_m": [50.0, 80.0, 95.0], "pitch_deg": [17.0, 30.0, 41.0]}
+    nadir = {"aspect": 4 / 3, "hfov_deg": 69.0, "height_m": [39.0, 49.0, 51.0], "pitch_deg": [79.0, 83.0, 88.0]}
+    pooled = {"aspect": 4 / 3, "hfov_deg": 70.0, "hfov_range_deg": [69.0, 71.0], "depth_max_m": 1000.0}
+    base = {"seeds": [0, 7], "frames": 4, "render": {"resolution": "192x96"},
+            "groups": [{"scene": "rural", "trajectory": "forward", "count": 3},
+                       {"name": "town", "scene": "urban", "trajectory": "orbit", "count": 4}]}
+    doc = mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base)
+    counts = {g["name"]: g["count"] for g in doc["groups"]}
+    assert counts == {"lewis-rural-forward": 2, "caliterra-rural-forward": 1, "lewis-town": 2, "caliterra-town": 2}
+    plan = parse_plan(doc, "the mixture plan")
+    assert plan.n_worlds() == 7 and plan.render["hfov_deg"] == [69.0, 71.0] and "flight" not in doc
+    for task in plan_tasks(plan):
+        low, high = task.flight["forward_pitch_deg"]
+        assert (low, high) == ((17.0, 41.0) if task.group.startswith("lewis-") else (79.0, 88.0))
+    assert target_labels(["data/x/lewis", "other/Lewis", "caliterra/"]) == ["lewis", "lewis_2", "caliterra"]
+
+
 def test_bad_inputs_are_one_sentence(tmp_path):
     with pytest.raises(UserError, match="does not exist"):
         match_real([str(tmp_path / "nothing")], str(tmp_path / "p.toml"), log=lambda m: None)
@@ -96,22 +114,34 @@ def test_bad_inputs_are_one_sentence(tmp_path):
         match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), log=lambda m: None)
     with pytest.raises(UserError, match=".toml"):
         match_real([str(tmp_path / "photos")], str(tmp_path / "p.txt"), log=lambda m: None)
+    with pytest.raises(UserError, match="two or more"):
+        match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), mixture=True, log=lambda m: None)
     assert not (tmp_path / "p.toml").exists()
 
 
-@pytest.mark.blender
-@pytest.mark.slow
-def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_path):
+def _rendered_flight(out, pitch: float, bank: float):
+    """A short rural forward flight at 96x72 with a fixed pitch, altitude and bank."""
     pytest.importorskip("bpy")
     from render.config import RenderConfig
     from render.pipeline import render_sequence
     from scenegen.trajectories.config import FlightConfig
 
-    flight = FlightConfig(forward_altitude_m=[ALTITUDE, ALTITUDE], forward_pitch_deg=[PITCH, PITCH],
-                          roll_deg=[BANK, BANK])
-    seq = render_sequence(RenderConfig(scene="rural", trajectory="forward", frames=8, resolution="96x72", samples=1,
-                                       seed=4, hfov_deg=HFOV, max_depth=1000.0, out=str(tmp_path / "seq"),
-                                       flight=flight), quiet=True)
+    flight = FlightConfig(forward_altitude_m=[ALTITUDE, ALTITUDE], forward_pitch_deg=[pitch, pitch],
+                          roll_deg=[bank, bank])
+    return render_sequence(RenderConfig(scene="rural", trajectory="forward", frames=8, resolution="96x72", samples=1,
+                                        seed=4, hfov_deg=HFOV, max_depth=1000.0, out=str(out), flight=flight),
+                           quiet=True)
+
+
+@pytest.fixture(scope="module")
+def oblique_flight(tmp_path_factory):
+    return _rendered_flight(tmp_path_factory.mktemp("oblique") / "seq", PITCH, BANK)
+
+
+@pytest.mark.blender
+@pytest.mark.slow
+def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_path, oblique_flight):
+    seq = oblique_flight
     out = tmp_path / "plans" / "matched.toml"
     out.parent.mkdir()
     doc = match_real([str(seq)], str(out), worlds=2, log=lambda m: None)
@@ -138,6 +168,23 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
     saved = json.loads((out.parent / "matched.match.json").read_text())
     assert saved["target"]["pitch_deg"] == target["pitch_deg"] and (out.parent / "match.json").is_file()
     assert (out.parent / "matched.match.png").stat().st_size > 1000
+
+
+@pytest.mark.blender
+@pytest.mark.slow
+def test_a_mixture_of_an_oblique_and_a_nadir_flight_flies_each_one(tmp_path, oblique_flight):
+    nadir = _rendered_flight(tmp_path / "nadir", 85.0, 0.0)
+    out = tmp_path / "mixture.toml"
+    doc = match_real([str(oblique_flight), str(nadir)], str(out), worlds=2, mixture=True, log=lambda m: None)
+    assert set(doc["targets"]) == {"seq", "nadir"}
+    for label, pitch in (("seq", PITCH), ("nadir", 85.0)):
+        target, flown = doc["targets"][label]["target"], doc["targets"][label]["synthetic"]
+        assert pitch - 2 < target["pitch_deg"][1] < pitch + 2
+        assert flown["worlds_flown"] == 2 and pitch - 5 < flown["pitch_deg"][1] < pitch + 5
+    plan = parse_plan(load_toml(out), "the written plan")
+    assert plan.n_worlds() == 160 and {g.name.split("-")[0] for g in plan.groups} == {"seq", "nadir"}
+    assert any(line.startswith("#   scenegen match-real") and line.endswith("--mixture")
+               for line in out.read_text().splitlines())
 
 
 def test_without_poses_it_says_what_it_could_not_measure(tmp_path):

@@ -71,16 +71,17 @@ def fly_task(task, frames_per_world: int) -> dict:
 
 
 def measure_plan(plan_path: str | Path, worlds: int = 12, frames_per_world: int = 4, log=print,
-                 gt_positions: list[float] | None = None) -> dict:
+                 gt_positions: list[float] | None = None, group_prefix: str = "") -> dict:
     """The "synthetic" block of match.json: the envelope of up to `worlds` of the plan's worlds (evenly spread over
     its groups), with the number of sampled flights the plan could not fly and the first reason. With the
     target's gt_position_histogram, also the depth percentiles at the image positions where the target's sparse
-    ground truth lies (``depth_at_target_gt_m``), the figure to compare with the target's ``depth_m``."""
+    ground truth lies (``depth_at_target_gt_m``), the figure to compare with the target's ``depth_m``.
+    group_prefix: only the groups whose names start with it (one target of a --mixture plan)."""
     from scenegen.dataset.plan import load_plan
     from scenegen.dataset.tasks import plan_tasks
 
     plan = load_plan(plan_path)
-    tasks = [t for t in plan_tasks(plan) if t.variant is None]
+    tasks = [t for t in plan_tasks(plan) if t.variant is None and t.group.startswith(group_prefix)]
     chosen = [tasks[i] for i in evenly_spread(len(tasks), worlds)]
     flown, failed = [], []
     for k, task in enumerate(chosen):

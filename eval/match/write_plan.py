@@ -135,6 +135,26 @@ def matched_plan(target: dict, base: dict | None = None, resolution: str = "", n
     return plan
 
 
+def mixture_plan(targets: list[tuple[str, dict]], pooled: dict, base: dict | None = None, resolution: str = "",
+                 name: str = "", match_brightness: bool = False) -> dict:
+    """One plan for several targets, each flown with its own envelope: the camera and depth range follow the pooled
+    target (a field-of-view range covering every one), and each of the base's groups is split between the targets
+    (its count shared out, the first targets taking the remainder) as groups named "<label>-<group>" that carry
+    that target's [flight] envelope. A single envelope over the union of oblique and nadir targets would fly most
+    worlds between them, at pitches neither target has (issue 15: such a model drew a ramp on nadir photos)."""
+    plan = matched_plan(pooled, base, resolution, name, camera_only=True, match_brightness=match_brightness)
+    groups = []
+    for k, (label, target) in enumerate(targets):
+        envelope = flight_envelope(target)
+        for group in plan["groups"]:
+            count = group["count"] // len(targets) + (1 if k < group["count"] % len(targets) else 0)
+            if count:
+                own = group.get("name", f"{group['scene']}-{group['trajectory']}")
+                groups.append({**group, "name": f"{label}-{own}", "count": count, "flight": envelope})
+    plan["groups"] = groups
+    return plan
+
+
 def write_plan(path: str | Path, plan: dict, header: list[str]) -> Path:
     """The plan as TOML (tomli-w) under a header of comment lines, written atomically."""
     import tomli_w
