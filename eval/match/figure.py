@@ -1,5 +1,6 @@
 """The match figure: the target's and the plan's envelopes (depth, height above ground, pitch) as 5th-50th-95th
-percentile bars side by side, one panel each (matplotlib)."""
+percentile bars side by side, one panel each (matplotlib); for a --mixture plan, each target beside its own worlds
+below the pooled pair."""
 
 from __future__ import annotations
 
@@ -10,6 +11,18 @@ PANELS = (("depth_m", "depth (m)", True), ("height_m", "height above ground (m)"
 ROWS = (("target", "target", "tab:green"), ("synthetic", "plan", "tab:blue"))
 
 
+def figure_rows(doc: dict, key: str) -> list[tuple[dict, str, str, str]]:
+    """(block, label, colour, key) per bar of one panel, top to bottom."""
+    pairs = [(doc, "")] + [(pair, f"{label}: ") for label, pair in doc.get("targets", {}).items()]
+    rows = []
+    for pair, prefix in pairs:
+        rows += [(pair.get(side, {}), prefix + name, colour, key) for side, name, colour in ROWS]
+        if key == "depth_m" and pair.get("synthetic", {}).get("depth_at_target_gt_m"):
+            rows.append((pair["synthetic"], prefix + "plan at the\ntarget's GT pixels", "tab:purple",
+                         "depth_at_target_gt_m"))
+    return rows
+
+
 def match_figure(doc: dict, path: str | Path) -> Path:
     import matplotlib
     matplotlib.use("Agg")
@@ -17,14 +30,12 @@ def match_figure(doc: dict, path: str | Path) -> Path:
 
     from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(11, 3.4))
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(11, 3.4 + 2.0 * len(doc.get("targets", {}))))
     for ax, (key, label, log) in zip(axes, PANELS):
-        rows = [(side, name, colour, key) for side, name, colour in ROWS]
-        if key == "depth_m" and doc.get("synthetic", {}).get("depth_at_target_gt_m"):
-            rows.append(("synthetic", "plan at the\ntarget's GT pixels", "tab:purple", "depth_at_target_gt_m"))
-        for row, (side, _, colour, k) in enumerate(rows):
+        rows = figure_rows(doc, key)
+        for row, (block, _, colour, k) in enumerate(rows):
             y = len(rows) - 1 - row
-            p = doc.get(side, {}).get(k)
+            p = block.get(k)
             if not p:
                 ax.text(0.5, y, "not measured", ha="center", va="center", transform=ax.get_yaxis_transform())
                 continue
