@@ -64,7 +64,8 @@ def main() -> None:
     plan = load_plan(args.plan, args.budget)
     plan.narrow(args.models, args.tests)
     runner = PlanRunner(plan)
-    runner.flip_average, runner.score_last = args.flip_average, args.checkpoint == "last"
+    runner.flip_average = args.flip_average or plan.budget.flip_average
+    runner.score_last = args.checkpoint == "last"
     runner.prepare_data()
     runner.train_all(args.workers)
     scores = score_tests(runner, list(args.models), list(args.tests))
@@ -72,7 +73,7 @@ def main() -> None:
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         doc = {"plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
-               "tests": args.tests, "flip_average": args.flip_average,
+               "tests": args.tests, "flip_average": runner.flip_average,
                "checkpoint": args.checkpoint, "groups": scores["groups"]}
         Path(args.out).write_text(json.dumps(json_ready(doc), indent=1))
         print(f"\nwrote {args.out}")

@@ -63,6 +63,7 @@ class Budget:
     seeds: list[int] = field(default_factory=list)      # non-empty: overrides the plan's seeds
     datasets: dict[str, str] = field(default_factory=dict)  # dataset name -> dataset plan, overriding the plan's
     val_every: int = 0                  # steps between validations (0: every epoch)
+    flip_average: bool = False          # score every model with test-time flip averaging (train/inference.py)
     realism: bool = True                # run the [realism] block (a smoke budget's few tiny frames cannot)
     realism_crop: int = 64              # crop side of the realism block at the common scale
     realism_seeds: int = 3              # classifier seeds of the realism block

@@ -67,7 +67,7 @@ class PlanRunner:
         self.checkpoints: dict[tuple[str, int], Path] = {}
         self.predictors: dict[tuple[str, int], object] = {}
         self.commands: list[str] = []
-        self.flip_average = False          # test-time flip averaging of every model (bench/camera_study.py)
+        self.flip_average = plan.budget.flip_average      # test-time flip averaging of every model
         self.score_last = False            # score each run's last.pt instead of its best.pt (bench/camera_study.py)
 
     # -- data --------------------------------------------------------------------------------------

@@ -36,6 +36,7 @@ render_resolution = "96x64"
 real_frames = 8
 real_width = 320
 engine = "raycast"
+flip_average = true
 [sequences.syn_train]
 kind = "synthetic"
 make = {{ seed = 0 }}
@@ -124,7 +125,7 @@ def smoke_report(tmp_path_factory):
 @pytest.mark.slow
 @pytest.mark.torch
 def test_smoke_report_files_and_numbers(smoke_report):
-    root, _ = smoke_report
+    root, plan = smoke_report
     out = root / "out"
     for name in ("report.html", "report.md", "metrics.json", "figures/matrix.png", "figures/samples.png",
                  "figures/generalisation.png", "figures/qualitative_real_test.png"):
@@ -166,6 +167,14 @@ def test_smoke_report_files_and_numbers(smoke_report):
     assert not re.search(r'src="(?!data:)', html)
     md = (out / "report.md").read_text()
     assert format_number(doc["matrix"]["syn"]["real_test"]["delta_1.25"]) in md
+    # The budget's flip_average reaches every model the report scores, and the page says so.
+    assert doc["config"]["budget_settings"]["flip_average"] is True and "flip averaging" in html
+    from eval.plan import load_plan
+    from eval.report_run import PlanRunner
+
+    runner = PlanRunner(load_plan(plan, "smoke"), log=lambda m: None)
+    runner.prepare_data()
+    assert runner.predictor("mix50", 1).flip_average is True
 
 
 @pytest.mark.slow

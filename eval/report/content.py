@@ -249,7 +249,9 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
         ("pre", json.dumps(cfg["versions"], indent=1)),
         ("p", "Training commands run for this report (checkpoints that existed were reused):"),
         ("pre", "\n".join(cfg["train_commands"]) or "(none: every checkpoint existed)"),
-        ("p", "Ground truth: " + cfg["ground_truth"] + "."),
+        ("p", "Ground truth: " + cfg["ground_truth"] + "."
+         + (" Every model is scored with test-time flip averaging (the geometric mean of the depth of an image "
+            "and the mirrored depth of its mirror image)." if cfg["budget_settings"].get("flip_average") else "")),
         ("pre", METRIC_DEFINITIONS.strip()),
         ("pre", json.dumps(cfg["plan"], indent=1)),
     ]))
