@@ -37,6 +37,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--mixture", action="store_true",
                         help="with several REAL folders: split the worlds between the targets, each flown with its own "
                              "envelope, instead of one envelope covering all of them")
+    parser.add_argument("--shares", nargs="+", type=float, default=None, metavar="N",
+                        help="with --mixture: the share of the worlds each REAL folder gets, in their order "
+                             "(default: equal)")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -105,7 +108,7 @@ def table(doc: dict) -> str:
 
 def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
                worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False,
-               mixture: bool = False) -> dict:
+               mixture: bool = False, shares: list[float] | None = None) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
     from eval.match.write_plan import matched_plan, mixture_plan, write_plan
@@ -117,6 +120,11 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         raise UserError(f"--out {out} must name a .toml file (the dataset plan to write)")
     if mixture and len(real) < 2:
         raise UserError("--mixture splits the worlds between several targets; give two or more REAL folders")
+    if shares and not mixture:
+        raise UserError("--shares splits the worlds of a --mixture plan; give --mixture with it")
+    if shares and (len(shares) != len(real) or min(shares) <= 0):
+        raise UserError(f"--shares takes one positive number per REAL folder ({len(real)}), got "
+                        + " ".join(f"{v:g}" for v in shares))
     if mixture and camera_only:
         raise UserError("--mixture flies each target's own envelope and --camera-only keeps the base's: choose one")
     base_raw = load_toml(base) if base else None
@@ -131,7 +139,7 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
     if mixture:
         labels = target_labels(real)
         each = {label: measure_target([folder], log) for label, folder in zip(labels, real)}
-        plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness)
+        plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness, shares)
     else:
         plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
@@ -140,7 +148,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
               "  scenegen match-real " + " ".join(real) + (" --sfm" if sfm else "") + f" --out {out}"
               + (f" --base {base}" if base else "") + (f" --resolution {resolution}" if resolution else "")
               + (" --camera-only" if camera_only else "") + (" --match-brightness" if match_brightness else "")
-              + (" --mixture" if mixture else ""),
+              + (" --mixture" if mixture else "")
+              + (" --shares " + " ".join(f"{v:g}" for v in shares) if shares else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
@@ -175,7 +184,8 @@ def run(args) -> int:
     if args.worlds < 0:
         raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
     doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds,
-                     camera_only=args.camera_only, match_brightness=args.match_brightness, mixture=args.mixture)
+                     camera_only=args.camera_only, match_brightness=args.match_brightness, mixture=args.mixture,
+                     shares=args.shares)
     print(table(doc))
     for label, pair in doc.get("targets", {}).items():
         print(f"\n{label} (its share of the worlds):\n" + table(pair))

@@ -10,7 +10,7 @@ import pytest
 
 from eval.cli_match import import_commands, match_real, target_labels
 from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
-from eval.match.write_plan import matched_plan, mixture_plan, training_size
+from eval.match.write_plan import matched_plan, mixture_plan, shared_out, training_size
 from scenegen.camera import look_at
 from scenegen.config import load_toml
 from scenegen.dataset.plan import parse_plan
@@ -104,6 +104,11 @@ def test_a_mixture_flies_each_target_in_its_share_of_the_worlds():
         low, high = task.flight["forward_pitch_deg"]
         assert (low, high) == ((17.0, 41.0) if task.group.startswith("lewis-") else (79.0, 88.0))
     assert target_labels(["data/x/lewis", "other/Lewis", "caliterra/"]) == ["lewis", "lewis_2", "caliterra"]
+    three_to_one = mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base, shares=[3, 1])
+    assert [g["count"] for g in three_to_one["groups"]] == [2, 3, 1, 1]      # 3 -> 2.25 + 0.75, 4 -> 3 + 1
+    assert shared_out(7, [1, 1, 1]) == [3, 2, 2] and shared_out(1, [1, 3]) == [0, 1]
+    with pytest.raises(UserError, match="one positive number per target"):
+        mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base, shares=[1])
 
 
 def test_bad_inputs_are_one_sentence(tmp_path):
@@ -116,6 +121,11 @@ def test_bad_inputs_are_one_sentence(tmp_path):
         match_real([str(tmp_path / "photos")], str(tmp_path / "p.txt"), log=lambda m: None)
     with pytest.raises(UserError, match="two or more"):
         match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), mixture=True, log=lambda m: None)
+    with pytest.raises(UserError, match="--mixture"):
+        match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), shares=[1.0], log=lambda m: None)
+    with pytest.raises(UserError, match="one positive number per REAL folder"):
+        match_real([str(tmp_path / "photos")] * 2, str(tmp_path / "p.toml"), mixture=True, shares=[1.0, 0.0],
+                   log=lambda m: None)
     assert not (tmp_path / "p.toml").exists()
 
 

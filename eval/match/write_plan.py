@@ -135,19 +135,34 @@ def matched_plan(target: dict, base: dict | None = None, resolution: str = "", n
     return plan
 
 
+def shared_out(count: int, shares: list[float]) -> list[int]:
+    """count split in proportion to shares, whole numbers that add up to count (largest remainder; ties go to the
+    earlier share)."""
+    ideal = [count * s / sum(shares) for s in shares]
+    out = [math.floor(v) for v in ideal]
+    by_remainder = sorted(range(len(shares)), key=lambda k: (-(ideal[k] - out[k]), k))
+    for k in by_remainder[:count - sum(out)]:
+        out[k] += 1
+    return out
+
+
 def mixture_plan(targets: list[tuple[str, dict]], pooled: dict, base: dict | None = None, resolution: str = "",
-                 name: str = "", match_brightness: bool = False) -> dict:
+                 name: str = "", match_brightness: bool = False, shares: list[float] | None = None) -> dict:
     """One plan for several targets, each flown with its own envelope: the camera and depth range follow the pooled
     target (a field-of-view range covering every one), and each of the base's groups is split between the targets
-    (its count shared out, the first targets taking the remainder) as groups named "<label>-<group>" that carry
-    that target's [flight] envelope. A single envelope over the union of oblique and nadir targets would fly most
-    worlds between them, at pitches neither target has (issue 15: such a model drew a ramp on nadir photos)."""
+    (its count shared out by shares, equal by default) as groups named "<label>-<group>" that carry that target's
+    [flight] envelope. A single envelope over the union of oblique and nadir targets flies most worlds between
+    them, at pitches neither target has (issue 15: such a model drew a ramp on nadir photos)."""
+    shares = shares or [1.0] * len(targets)
+    if len(shares) != len(targets) or min(shares) <= 0:
+        raise UserError(f"--shares takes one positive number per target ({len(targets)}), got {shares}")
     plan = matched_plan(pooled, base, resolution, name, camera_only=True, match_brightness=match_brightness)
+    counts = [shared_out(group["count"], shares) for group in plan["groups"]]
     groups = []
     for k, (label, target) in enumerate(targets):
         envelope = flight_envelope(target)
-        for group in plan["groups"]:
-            count = group["count"] // len(targets) + (1 if k < group["count"] % len(targets) else 0)
+        for group, split in zip(plan["groups"], counts):
+            count = split[k]
             if count:
                 own = group.get("name", f"{group['scene']}-{group['trajectory']}")
                 groups.append({**group, "name": f"{label}-{own}", "count": count, "flight": envelope})
