@@ -64,7 +64,7 @@ def main() -> None:
     plan = load_plan(args.plan, args.budget)
     plan.narrow(args.models, args.tests)
     runner = PlanRunner(plan)
-    runner.flip_average = args.flip_average or plan.budget.flip_average
+    runner.flip_average |= args.flip_average            # on where the budget or the command asks for it
     runner.score_last = args.checkpoint == "last"
     runner.prepare_data()
     runner.train_all(args.workers)

@@ -4,6 +4,7 @@ camera and flights reproduce them, with match.json (blocks "target" and "synthet
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 from eval.match.target import measure_target, open_target
@@ -77,8 +78,6 @@ def import_commands(real: list[str]) -> list[str]:
 
 def target_labels(real: list[str]) -> list[str]:
     """A group-name prefix for each real folder: its name in plan-name letters, made unique with _2, _3..."""
-    import re
-
     labels = []
     for folder in real:
         label = re.sub(r"[^a-z0-9_]+", "_", Path(folder).resolve().name.lower()).strip("_") or "target"

@@ -107,6 +107,11 @@ def test_a_mixture_flies_each_target_in_its_share_of_the_worlds():
     three_to_one = mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base, shares=[3, 1])
     assert [g["count"] for g in three_to_one["groups"]] == [2, 3, 1, 1]      # 3 -> 2.25 + 0.75, 4 -> 3 + 1
     assert shared_out(7, [1, 1, 1]) == [3, 2, 2] and shared_out(1, [1, 3]) == [0, 1]
+    with_variant = {**base, "variants": [{"name": "dusk", "of": ["town"], "sun_elevation_deg": 5.0}]}
+    doc = mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, with_variant)
+    assert doc["variants"][0]["of"] == ["lewis-town", "caliterra-town"]
+    assert with_variant["variants"][0]["of"] == ["town"]                      # the base is left as it was
+    assert sum(t.variant == "dusk" for t in plan_tasks(parse_plan(doc, "the mixture plan"))) == 4
     with pytest.raises(UserError, match="one positive number per target"):
         mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base, shares=[1])
 

@@ -158,15 +158,18 @@ def mixture_plan(targets: list[tuple[str, dict]], pooled: dict, base: dict | Non
         raise UserError(f"--shares takes one positive number per target ({len(targets)}), got {shares}")
     plan = matched_plan(pooled, base, resolution, name, camera_only=True, match_brightness=match_brightness)
     counts = [shared_out(group["count"], shares) for group in plan["groups"]]
-    groups = []
+    groups, renamed = [], {}
     for k, (label, target) in enumerate(targets):
         envelope = flight_envelope(target)
         for group, split in zip(plan["groups"], counts):
-            count = split[k]
-            if count:
+            if split[k]:
                 own = group.get("name", f"{group['scene']}-{group['trajectory']}")
-                groups.append({**group, "name": f"{label}-{own}", "count": count, "flight": envelope})
+                groups.append({**group, "name": f"{label}-{own}", "count": split[k], "flight": envelope})
+                renamed.setdefault(own, []).append(f"{label}-{own}")
     plan["groups"] = groups
+    if "variants" in plan:                       # a variant of a base group covers that group's every share
+        plan["variants"] = [{**v, "of": [new for old in v["of"] for new in renamed.get(old, [old])]} if "of" in v
+                            else v for v in plan["variants"]]
     return plan
 
 
