@@ -125,7 +125,7 @@ def score(checkpoint: Path, seq: Sequence, positions: list[int]) -> float | None
     for pos in positions:
         if seq.frames[pos].depth is None:
             continue
-        depth, seen = predictor.predict_seen(seq.rgb(pos), seq.intrinsics)
+        depth, seen = predictor.predict_seen(seq.rgb(pos), seq.intrinsics, seq.frames[pos].camera_to_world)
         m = image_metrics(depth, seq.depth(pos), seq.mask(pos), max_depth=float(seq.max_depth or 1000.0),
                           pred_valid=seen)
         if m is not None:

@@ -28,6 +28,7 @@ def save_checkpoint(path: str | Path, model: DepthPoseModel, resolution: tuple[i
         "depth_output": model.depth_output,
         "pose_input": model.pose_input,
         "translation_scale": float(model.pose_head.translation_scale),
+        "attitude_input": bool(model.attitude_input),
         "config": config,
         "model": {k: v.detach().cpu() for k, v in model.state_dict().items()},
         **extra,
@@ -68,7 +69,8 @@ def model_from_checkpoint(record: dict, path: str | Path = "checkpoint") -> Dept
 def network_options(record: dict) -> dict:
     """The DepthPoseModel options a checkpoint was trained with (older checkpoints: the paper's)."""
     return {"depth_output": record.get("depth_output", "disparity"), "pose_input": record.get("pose_input", "pair"),
-            "translation_scale": float(record.get("translation_scale", 1.0))}
+            "translation_scale": float(record.get("translation_scale", 1.0)),
+            "attitude_input": bool(record.get("attitude_input", False))}
 
 
 def load_weights(model: DepthPoseModel, record: dict, path: str | Path = "checkpoint") -> None:

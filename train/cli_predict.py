@@ -53,6 +53,10 @@ def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool
         raise UserError(f"folder {folder} holds no images (.jpg, .png, .tif)")
     predictor = OnnxPredictor(onnx) if onnx else load_predictor(checkpoint, device)
     predictor.flip_average = flip_average
+    if predictor.attitude_input:
+        raise UserError("this model takes the camera's attitude (trained with --attitude-input) and a folder of "
+                        "photos has no camera poses; import it (`scenegen import-real`), reconstruct it (`scenegen "
+                        "gt-real`) and run `scenegen eval` on the sequence")
     cameras = FolderCameras(folder, focal_px, hfov_deg)
     if predictor.camera is None:
         log("the model records no camera (trained before cameras were recorded): images are resized to its "

@@ -77,6 +77,9 @@ class TrainConfig:
     pose_input: str = "auto"          # pair: (reference, matching image) per pose; triplet: all three (the paper's);
                                       # auto: pair, or with --init the checkpoint's
     num_scales: int = 4
+    # The camera's attitude as a fourth input channel (train/attitude.py): every frame, in training and at inference,
+    # needs its camera-to-world pose (synthetic: exact; real: `scenegen gt-real`'s). With --init: the checkpoint's.
+    attitude_input: bool = False
     crop_min_scale: float = 0.8       # random crop keeps this fraction of each side at least (then resized back)
     flip_p: float = 0.5
     brightness: float = 0.2
@@ -141,6 +144,9 @@ HELP_TEXTS = {
     "max_depth": "largest depth the network can output, metres (0 = the output's default: 100 disparity, 1000 log)",
     "pose_input": "pair (reference + one matching image per pose), triplet (all three frames, the paper's) or auto "
                   "(pair; with --init the checkpoint's)",
+    "attitude_input": "give the network the camera's pitch and roll: the sine of each pixel ray's elevation above the "
+                      "horizon as a fourth input channel (every frame needs its pose, at inference too: synthetic "
+                      "sequences have them, real ones from `scenegen gt-real`; with --init the checkpoint's choice)",
     "val_smoothing": "best.pt is kept where the mean of the last this-many validation figures is best",
     "precision": "fp32, bf16 (network under bfloat16 autocast; warp and losses stay fp32; 1.1-1.6x faster on "
                  "CPUs with AVX512-BF16, ~10x slower on CPUs without it) or auto (bf16 where the hardware has it)",

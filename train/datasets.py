@@ -13,6 +13,7 @@ import torch
 from render.sequence import Sequence, read_sequence
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
+from train.attitude import up_in_camera
 from train.augment import AugmentSettings, draw_params, identity_params
 from train.model_camera import (ModelCamera, Placement, canvas_intrinsics, place_depth, place_rgb, place_sparse_depth,
                                 placement)
@@ -95,7 +96,8 @@ class SequenceSource:
         key = ("pseudo", pos)
         if key not in self._cache:
             self._cache[key] = self.labeller.label(self.frame(pos), canvas_intrinsics(self.sequence.intrinsics,
-                                                                                      self.placement))
+                                                                                      self.placement),
+                                                   self.sequence.frames[pos].camera_to_world)
         return merge_with_sfm(self.depth_at(pos), self._cache[key]) if known else self._cache[key]
 
     def val_frames(self, limit: int) -> list[int]:
@@ -139,8 +141,9 @@ def choose_model_camera(sequences: list[Sequence], width: int, height: int, hfov
 
 def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_flow: float,
                 val_fraction: float, is_real: bool, supervised: bool = False, depth_cap: float = 0.0,
-                labeller=None) -> SequenceSource:
-    """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError."""
+                labeller=None, attitude: bool = False) -> SequenceSource:
+    """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError.
+    With attitude (the network takes train/attitude.py's map) only triplets whose three poses are known are kept."""
     folder = seq.folder
     poses = None if any(f.camera_to_world is None for f in seq.frames) else seq.poses()
     intr = seq.intrinsics
@@ -155,12 +158,22 @@ def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_fl
     if not train_t:
         raise UserError(f"sequence {folder} has no run of {2 * offset + 1} frames without a cut for frame offset "
                         f"{offset}; give more frames or a smaller --frame-offset")
+    if attitude:
+        train_t, val_t = (posed_triplets(seq, t) for t in (train_t, val_t))
+        if not train_t:
+            raise UserError(f"--attitude-input: no triplet of {folder} has the camera poses of all three frames; "
+                            f"run `scenegen gt-real {folder}` on it first, or train without --attitude-input")
     where = placement(intr, camera, cover=True)
     if is_real and supervised and not any(f.depth is not None and f.camera_to_world is not None for f in seq.frames):
         raise UserError(f"--real-supervision sfm: {folder} has no structure-from-motion depth and poses; run "
                         f"`scenegen gt-real {folder}` on it first")
     return SequenceSource(seq, camera.width, camera.height, where, offset, split, train_t, val_t, is_real, supervised,
                           depth_cap, labeller)
+
+
+def posed_triplets(seq: Sequence, triplets: list[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
+    """The triplets all of whose frames have a camera-to-world pose."""
+    return [t for t in triplets if all(seq.frames[p].camera_to_world is not None for p in t)]
 
 
 def open_folder(folder: str, width: int, height: int, frame_offset: int = 0, target_flow: float = 0.03,
@@ -196,15 +209,16 @@ class TripletData:
     """All training sequences; items are triplets with their augmentation draw, batches are stacked tensors.
 
     With supervised=True every item also carries the reference's depth and validity at the training resolution
-    and the three camera-to-world poses, with flags saying whether they are known (synthetic) or not (real)."""
+    and the three camera-to-world poses, with flags saying whether they are known (synthetic) or not (real).
+    With attitude=True every item carries the world's up in each frame's camera (train/attitude.py)."""
 
     def __init__(self, synthetic: list[SequenceSource], real: list[SequenceSource], mix: float | None,
-                 seed: int, augment: AugmentSettings | None, supervised: bool = False):
+                 seed: int, augment: AugmentSettings | None, supervised: bool = False, attitude: bool = False):
         self.sources = synthetic + real
         self.pools: list[list[tuple[int, int]]] = [[], []]
         for s_id, src in enumerate(self.sources):
             self.pools[int(src.is_real)].extend((s_id, t) for t in range(len(src.train_triplets)))
-        self.mix, self.seed, self.augment, self.supervised = mix, seed, augment, supervised
+        self.mix, self.seed, self.augment, self.supervised, self.attitude = mix, seed, augment, supervised, attitude
 
     def epoch_items(self, epoch: int) -> list[tuple[int, int]]:
         """(source id, triplet id) of every item of the epoch, in order."""
@@ -214,7 +228,8 @@ class TripletData:
     def item(self, source_id: int, triplet: tuple[int, int, int], aug_key: tuple[int, ...] | None) -> dict:
         """images (3, 3, H, W) uint8 [left, reference, right], K (3, 3), params (9,) augmentation parameters;
         supervised: depth (1, H, W) and depth_valid (1, H, W) of the reference, poses (3, 4, 4) camera-to-world,
-        supervised (bool: the depth supervises), poses_known (bool: the poses are known)."""
+        supervised (bool: the depth supervises), poses_known (bool: the poses are known); attitude: up (3, 3), the
+        world's up in the camera of each frame."""
         src = self.sources[source_id]
         frames = np.stack([src.frame(p) for p in triplet]).transpose(0, 3, 1, 2)
         if aug_key is None or self.augment is None:
@@ -223,6 +238,9 @@ class TripletData:
             params = draw_params(np.random.default_rng([self.seed, *aug_key]), self.augment, src.width, src.height)
         out = {"images": torch.from_numpy(np.ascontiguousarray(frames)), "K": torch.from_numpy(src.K).float(),
                "params": torch.from_numpy(params)}
+        if self.attitude:
+            out["up"] = torch.from_numpy(np.stack([up_in_camera(src.sequence.frames[p].camera_to_world)
+                                                   for p in triplet]).astype(np.float32))
         if self.supervised:
             depth_known, poses_known = src.depth_known(triplet), src.poses_known(triplet)
             if depth_known:

@@ -1,5 +1,6 @@
-"""ONNX export of the depth path of a checkpoint: (1, 3, H, W) image in [0, 1] -> (1, 1, H, W) depth in metres,
-in float32 or (calibrated) int8."""
+"""ONNX export of the depth path of a checkpoint: (1, 3, H, W) image in [0, 1] (with --attitude-input models
+(1, 4, H, W): the image and train/attitude.py's elevation map) -> (1, 1, H, W) depth in metres, in float32 or
+(calibrated) int8."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 import torch
 
 from scenegen.atomic import atomic_path
+from train.attitude import ATTITUDE_CHANNELS
 from train.checkpoint import load_checkpoint, model_from_checkpoint
 from train.inference import DepthPredictor, checkpoint_camera
 from train.networks import DepthOnly
@@ -31,7 +33,8 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
     predictor = DepthPredictor(model, (width, height), "cpu", camera=checkpoint_camera(record))
     batches = calibration_batches(int8_calibration, predictor, calibration_images) if int8_calibration else None
     net = DepthOnly(model).eval()
-    dummy = torch.rand(1, 3, height, width)
+    channels = 3 + (ATTITUDE_CHANNELS if model.attitude_input else 0)
+    dummy = torch.rand(1, channels, height, width)
     onnx_path = Path(onnx_path)
     with atomic_path(onnx_path) as tmp:
         # The TorchScript exporter (dynamo=False): the dynamo exporter needs onnxscript, which is not installed.
@@ -42,7 +45,9 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
         exported = onnx.load(str(tmp))
         precision = f"int8 (static, calibrated on {len(batches)} images)" if batches is not None else "float32"
         for key, value in {"architecture": record["architecture"], "resolution": json.dumps([width, height]),
-                           "input": "image (1, 3, H, W) RGB in [0, 1]", "output": "depth (1, 1, H, W) metres",
+                           "input": (f"image (1, {channels}, H, W): RGB in [0, 1]"
+                                     + (" and the sine of each pixel ray's elevation" if model.attitude_input else "")),
+                           "output": "depth (1, 1, H, W) metres", "attitude_input": json.dumps(model.attitude_input),
                            "min_depth": str(record["min_depth"]), "max_depth": str(record["max_depth"]),
                            "depth_output": record.get("depth_output", "disparity"), "precision": precision,
                            **({"camera": json.dumps(record["camera"])} if record.get("camera") else {})}.items():

@@ -14,8 +14,9 @@ import torch
 from scenegen.camera import Intrinsics
 from scenegen.errors import UserError
 from train.checkpoint import load_checkpoint, model_from_checkpoint
-from train.model_camera import (ModelCamera, Placement, depth_to_input, intrinsics_for_image, place_images,
-                                placement, squash_placement)
+from train.attitude import up_in_camera, with_attitude
+from train.model_camera import (ModelCamera, Placement, canvas_intrinsics, depth_to_input, intrinsics_for_image,
+                                place_images, placement, squash_placement)
 from train.networks import DepthOnly
 
 
@@ -42,17 +43,37 @@ class CameraAwarePredictor:
     camera: ModelCamera | None
     device = torch.device("cpu")
     flip_average = False
+    attitude_input = False   # the model takes train/attitude.py's map: every image needs its camera-to-world pose
+
+    def image_intrinsics(self, width: int, height: int, intrinsics: Intrinsics | None = None) -> Intrinsics:
+        """The camera of a (width x height) image: `intrinsics` at that size, or without them (unknown focal length)
+        the model's horizontal field of view across the image's width."""
+        if intrinsics is None:
+            return intrinsics_for_image(width, height, None, self.camera)[0]
+        return intrinsics if (intrinsics.width, intrinsics.height) == (width, height) else intrinsics.scaled(width, height)
 
     def placement_for(self, width: int, height: int, intrinsics: Intrinsics | None = None) -> Placement:
-        """The placement of a (width x height) image of camera `intrinsics` (None: unknown focal length: the model's
-        horizontal field of view is assumed across the image's width)."""
+        """The placement of a (width x height) image of camera `intrinsics` (None: as image_intrinsics)."""
         if self.camera is None:
             return squash_placement(width, height, *self.resolution)
-        if intrinsics is None:
-            intrinsics, _ = intrinsics_for_image(width, height, None, self.camera)
-        elif (intrinsics.width, intrinsics.height) != (width, height):
-            intrinsics = intrinsics.scaled(width, height)
-        return placement(intrinsics, self.camera)
+        return placement(self.image_intrinsics(width, height, intrinsics), self.camera)
+
+    def network_input(self, x: torch.Tensor, intrinsics: Intrinsics | None = None,
+                      camera_to_world: list | None = None) -> tuple[torch.Tensor, Placement]:
+        """(B, 3, H, W) images of one camera -> (the canvas the network sees, its placement); a model that takes the
+        attitude gets the elevation map of each image's pose (camera_to_world: B (4, 4) poses) as a fourth channel."""
+        p = self.placement_for(x.shape[-1], x.shape[-2], intrinsics)
+        canvas = place_images(x, p)
+        if not self.attitude_input:
+            return canvas, p
+        if camera_to_world is None or any(c is None for c in camera_to_world):
+            raise UserError("this model takes the camera's attitude (it was trained with --attitude-input), but an "
+                            "image has no camera pose: give a sequence whose frames have poses (rendered, or real "
+                            "after `scenegen gt-real`)")
+        K = torch.from_numpy(canvas_intrinsics(self.image_intrinsics(x.shape[-1], x.shape[-2], intrinsics), p).K)
+        up = torch.from_numpy(np.stack([up_in_camera(np.asarray(c, dtype=np.float32)) for c in camera_to_world]))
+        K = K.float().to(x.device).expand(len(up), 3, 3)
+        return with_attitude(canvas, K, up.to(x.device)), p
 
     def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
         raise NotImplementedError
@@ -69,33 +90,36 @@ class CameraAwarePredictor:
         return torch.exp(0.5 * (torch.log(depth.float()) + torch.log(mirrored.float())))
 
     @torch.no_grad()
-    def predict_batch_seen(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None
-                           ) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Same-size (H, W, 3) uint8 images of one camera -> [(depth (H, W) float32 metres, seen (H, W) bool)]."""
+    def predict_batch_seen(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None,
+                           camera_to_world: list | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Same-size (H, W, 3) uint8 images of one camera (and their (4, 4) poses, which a model trained with
+        --attitude-input needs) -> [(depth (H, W) float32 metres, seen (H, W) bool)]."""
         if not images:
             return []
-        x = images_to_tensor(images, self.device)
-        p = self.placement_for(x.shape[-1], x.shape[-2], intrinsics)
-        depth, seen = depth_to_input(self.canvas_depth(place_images(x, p)), p)
+        canvas, p = self.network_input(images_to_tensor(images, self.device), intrinsics, camera_to_world)
+        depth, seen = depth_to_input(self.canvas_depth(canvas), p)
         return [(d[0].float().cpu().numpy().astype(np.float32), s[0].cpu().numpy()) for d, s in zip(depth, seen)]
 
-    def predict_batch(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None) -> list[np.ndarray]:
+    def predict_batch(self, images: list[np.ndarray], intrinsics: Intrinsics | None = None,
+                      camera_to_world: list | None = None) -> list[np.ndarray]:
         """Same-size (H, W, 3) uint8 images of one camera -> [(H, W) float32 depth in metres]."""
-        return [d for d, _ in self.predict_batch_seen(images, intrinsics)]
+        return [d for d, _ in self.predict_batch_seen(images, intrinsics, camera_to_world)]
 
-    def predict_seen(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def predict_seen(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None,
+                     camera_to_world: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(H, W, 3) uint8 -> ((H, W) float32 depth in metres (the model's scale), (H, W) bool: seen by the model)."""
-        return self.predict_batch_seen([rgb], intrinsics)[0]
+        return self.predict_batch_seen([rgb], intrinsics, [camera_to_world])[0]
 
-    def predict(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> np.ndarray:
+    def predict(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None,
+                camera_to_world: np.ndarray | None = None) -> np.ndarray:
         """(H, W, 3) uint8 -> (H, W) float32 depth in metres; pixels the model did not see hold the depth of the
         nearest pixel it saw (use predict_seen to know which)."""
-        return self.predict_seen(rgb, intrinsics)[0]
+        return self.predict_seen(rgb, intrinsics, camera_to_world)[0]
 
-    def canvas(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> torch.Tensor:
-        """(H, W, 3) uint8 -> (1, 3, h, w) float: the image as the model sees it."""
-        x = images_to_tensor([rgb], self.device)
-        return place_images(x, self.placement_for(x.shape[-1], x.shape[-2], intrinsics))
+    def canvas(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None,
+               camera_to_world: np.ndarray | None = None) -> torch.Tensor:
+        """(H, W, 3) uint8 -> (1, C, h, w) float: the image as the model sees it (C = 4 with the attitude map)."""
+        return self.network_input(images_to_tensor([rgb], self.device), intrinsics, [camera_to_world])[0]
 
 
 class DepthPredictor(CameraAwarePredictor):
@@ -109,14 +133,16 @@ class DepthPredictor(CameraAwarePredictor):
         self.resolution = (int(resolution[0]), int(resolution[1]))
         self.metadata = metadata or {}
         self.camera = camera
+        self.attitude_input = bool(getattr(model, "attitude_input", False))
 
     def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
         return self.net(canvas)
 
     @torch.no_grad()
-    def pooled_features(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None) -> np.ndarray:
+    def pooled_features(self, rgb: np.ndarray, intrinsics: Intrinsics | None = None,
+                        camera_to_world: np.ndarray | None = None) -> np.ndarray:
         """(H, W, 3) uint8 -> (C,) float32: global-average-pooled deepest encoder features (C = 512)."""
-        feats = self.encoder(self.canvas(rgb, intrinsics))[-1]
+        feats = self.encoder(self.canvas(rgb, intrinsics, camera_to_world))[-1]
         return feats.mean(dim=(2, 3))[0].cpu().numpy().astype(np.float32)
 
 
@@ -157,6 +183,7 @@ class OnnxPredictor(CameraAwarePredictor):
             raise UserError(f"{path} was not written by `scenegen export` (no resolution in its metadata)")
         self.resolution = tuple(json.loads(meta["resolution"]))
         self.camera = ModelCamera.from_json(json.loads(meta["camera"])) if meta.get("camera") else None
+        self.attitude_input = json.loads(meta.get("attitude_input", "false"))
         self.metadata = dict(meta)
 
     def _depth(self, canvas: torch.Tensor) -> torch.Tensor:

@@ -8,6 +8,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from train.attitude import ATTITUDE_CHANNELS
 from train.resnet import RESNET18_CHANNELS, ResNet18Encoder
 from train.warp import pose_vector_to_matrix
 
@@ -116,13 +117,16 @@ class DepthPoseModel(nn.Module):
     """Shared encoder + depth decoder + pose head; the depth path alone is what inference and export use."""
 
     def __init__(self, num_scales: int = 4, min_depth: float = 0.1, max_depth: float = 100.0,
-                 depth_output: str = "disparity", pose_input: str = "pair", translation_scale: float = 1.0):
+                 depth_output: str = "disparity", pose_input: str = "pair", translation_scale: float = 1.0,
+                 attitude_input: bool = False):
         super().__init__()
         if depth_output not in DEPTH_OUTPUTS:
             raise ValueError(f"unknown depth output {depth_output!r}; expected one of {DEPTH_OUTPUTS}")
         if pose_input not in POSE_INPUTS:
             raise ValueError(f"unknown pose input {pose_input!r}; expected one of {POSE_INPUTS}")
-        self.encoder = ResNet18Encoder()
+        # attitude_input: every image comes with train/attitude.py's elevation map as a fourth channel
+        self.attitude_input = bool(attitude_input)
+        self.encoder = ResNet18Encoder(ATTITUDE_CHANNELS if self.attitude_input else 0)
         self.depth_decoder = DepthDecoder(num_scales=num_scales)
         self.pose_input = pose_input
         self.pose_head = (PoseHead(n_inputs=3, n_poses=2, translation_scale=translation_scale) if pose_input == "triplet"
@@ -134,7 +138,8 @@ class DepthPoseModel(nn.Module):
         return sigmoid_to_depth(s, self.min_depth, self.max_depth, self.depth_output)
 
     def forward(self, triplets: torch.Tensor):
-        """Training forward pass. triplets (B, 3, 3, H, W): (left, reference, right) network input ->
+        """Training forward pass. triplets (B, 3, C, H, W): (left, reference, right) network input (C = 3, or 4 with
+        the attitude map) ->
         (sigmoid outputs [(B, 1, H/2**s, W/2**s)] of the reference, [ref->left, ref->right] poses (B, 4, 4)).
 
         It is `forward` (not a helper beside it) so that DistributedDataParallel sees the whole step."""
@@ -152,17 +157,19 @@ class DepthPoseModel(nn.Module):
         return disps, poses
 
     def depth(self, images: torch.Tensor) -> torch.Tensor:
-        """(B, 3, H, W) in [0, 1] -> (B, 1, H, W) depth in metres (finest scale)."""
+        """(B, C, H, W) in [0, 1] (C as forward's) -> (B, 1, H, W) depth in metres (finest scale)."""
         return self.to_depth(self.depth_decoder(self.encoder(images))[0])
 
 
 class DepthOnly(nn.Module):
-    """The inference graph: (B, 3, H, W) images in [0, 1] -> (B, 1, H, W) depth; what ONNX export writes."""
+    """The inference graph: (B, C, H, W) images in [0, 1] (C = 3, or 4 with the attitude map) -> (B, 1, H, W) depth;
+    what ONNX export writes."""
 
     def __init__(self, model: DepthPoseModel):
         super().__init__()
         self.encoder, self.depth_decoder = model.encoder, model.depth_decoder
         self.min_depth, self.max_depth, self.depth_output = model.min_depth, model.max_depth, model.depth_output
+        self.attitude_input = model.attitude_input
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         return sigmoid_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth,

@@ -10,6 +10,7 @@ import torch
 import torch.nn.functional as F
 from torch.profiler import record_function
 
+from train.attitude import mirror_up, with_attitude
 from train.augment import augment_depth, augment_triplets, flip_relative_poses
 from train.losses import masked_mean, min_reprojection, photometric_error, smoothness
 from train.networks import DepthPoseModel
@@ -51,6 +52,10 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
             clean, net_input, K = augment_triplets(images, K, params)
         else:
             clean, net_input = images, images
+        if "up" in batch:      # the attitude map, taken on the augmented canvas (train/attitude.py)
+            up = batch["up"].to(device)
+            up = mirror_up(up, params[:, 4] > 0.5) if augment else up
+            net_input = with_attitude(net_input, K, up)
     with record_function("objective: network"), \
             torch.autocast(torch.device(device).type, dtype=torch.bfloat16, enabled=settings.bf16):
         outputs, poses = model(net_input)

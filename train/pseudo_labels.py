@@ -17,17 +17,21 @@ MIN_OVERLAP = 10            # SfM points under reliable labels needed to bring t
 
 
 class PseudoLabeller:
-    """``label(rgb, intrinsics) -> (depth (H, W) float32, reliable (H, W) bool)`` from a teacher checkpoint."""
+    """``label(rgb, intrinsics[, camera_to_world]) -> (depth (H, W) float32, reliable (H, W) bool)`` from a teacher
+    checkpoint (the pose is needed by a teacher trained with --attitude-input)."""
 
     def __init__(self, checkpoint: str, device: str = "cpu"):
         from train.inference import load_predictor
 
         self.teacher = load_predictor(checkpoint, device)
 
-    def label(self, rgb: np.ndarray, intr: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
-        d1, seen1 = self.teacher.predict_seen(rgb, intr)
+    def label(self, rgb: np.ndarray, intr: Intrinsics, camera_to_world: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        d1, seen1 = self.teacher.predict_seen(rgb, intr, camera_to_world)
         mirrored = Intrinsics(intr.fx, intr.fy, intr.width - 1 - intr.cx, intr.cy, intr.width, intr.height)
-        d2, seen2 = self.teacher.predict_seen(np.ascontiguousarray(rgb[:, ::-1]), mirrored)
+        # the mirrored camera: its x axis reversed (a reflection, which is all the attitude map needs)
+        mirrored_pose = None if camera_to_world is None else camera_to_world @ np.diag([-1.0, 1.0, 1.0, 1.0])
+        d2, seen2 = self.teacher.predict_seen(np.ascontiguousarray(rgb[:, ::-1]), mirrored, mirrored_pose)
         d2, seen2 = d2[:, ::-1], seen2[:, ::-1]
         mean = 0.5 * (d1 + d2)
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -37,11 +37,13 @@ class BasicBlock(nn.Module):
 
 
 class ResNet18Encoder(nn.Module):
-    """(B, 3, H, W) images in [0, 1] -> five feature maps at 1/2 ... 1/32 of the input, channels RESNET18_CHANNELS."""
+    """(B, 3 + extra_channels, H, W) images in [0, 1] (and extra inputs, e.g. train/attitude.py's map, which are not
+    normalised) -> five feature maps at 1/2 ... 1/32 of the input, channels RESNET18_CHANNELS."""
 
-    def __init__(self):
+    def __init__(self, extra_channels: int = 0):
         super().__init__()
-        self.conv1 = nn.Conv2d(3, 64, 7, 2, 3, bias=False)
+        self.extra_channels = int(extra_channels)
+        self.conv1 = nn.Conv2d(3 + self.extra_channels, 64, 7, 2, 3, bias=False)
         self.bn1 = nn.BatchNorm2d(64)
         self.relu = nn.ReLU(inplace=True)
         self.maxpool = nn.MaxPool2d(3, 2, 1)
@@ -58,6 +60,8 @@ class ResNet18Encoder(nn.Module):
 
     def forward(self, images: torch.Tensor) -> list[torch.Tensor]:
         x = (images - IMAGENET_MEAN) / IMAGENET_STD
+        if self.extra_channels:
+            x = torch.cat([x[:, :3], images[:, 3:]], dim=1)
         f0 = self.relu(self.bn1(self.conv1(x)))
         f1 = self.layer1(self.maxpool(f0))
         f2 = self.layer2(f1)
@@ -77,6 +81,9 @@ def load_imagenet_weights(encoder: ResNet18Encoder, path: str | Path) -> None:
     if isinstance(state, dict) and "state_dict" in state:
         state = state["state_dict"]
     state = {k: v for k, v in state.items() if not k.startswith("fc.")}
+    if encoder.extra_channels and "conv1.weight" in state:   # extra inputs start ignored: ImageNet's filters intact
+        w = state["conv1.weight"]
+        state["conv1.weight"] = torch.cat([w, w.new_zeros(w.shape[0], encoder.extra_channels, *w.shape[2:])], dim=1)
     missing, unexpected = encoder.load_state_dict(state, strict=False)
     if missing or unexpected:
         raise UserError(f"ImageNet weights file {path} is not a torchvision resnet18 state dict "

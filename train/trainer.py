@@ -114,7 +114,8 @@ class Validator:
                 by_sequence.setdefault(id(seq), []).append((seq, pos))
             for group in by_sequence.values():
                 seq = group[0][0]
-                preds = predictor.predict_batch_seen([seq.rgb(pos) for _, pos in group], seq.intrinsics)
+                preds = predictor.predict_batch_seen([seq.rgb(pos) for _, pos in group], seq.intrinsics,
+                                                     [seq.frames[pos].camera_to_world for _, pos in group])
                 for (_, pos), (pred, seen) in zip(group, preds):
                     gt, mask = seq.depth(pos), seq.mask(pos)
                     max_depth = float(seq.max_depth or DEFAULT_MAX_DEPTH)
@@ -138,6 +139,7 @@ class LiveModel(CameraAwarePredictor):
 
     def __init__(self, model: DepthPoseModel, camera: ModelCamera, device):
         self.model, self.camera, self.device = model, camera, device
+        self.attitude_input = getattr(model, "module", model).attitude_input
         self.resolution = (camera.width, camera.height)
 
     def _depth(self, canvas: torch.Tensor) -> torch.Tensor:
@@ -175,6 +177,11 @@ def init_camera(cfg: TrainConfig) -> ModelCamera | None:
     return checkpoint_camera(load_checkpoint(cfg.init)) if cfg.init else None
 
 
+def uses_attitude(cfg: TrainConfig) -> bool:
+    """The network takes the attitude map (--attitude-input, or with --init the checkpoint's choice)."""
+    return bool(network_options(load_checkpoint(cfg.init))["attitude_input"]) if cfg.init else cfg.attitude_input
+
+
 def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCamera]:
     """The training triplets, the validation worlds (empty: validate on held-out runs of the training data) and
     the camera the model is trained for (every frame is brought to it, never squashed)."""
@@ -199,14 +206,16 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
         from train.pseudo_labels import PseudoLabeller
 
         labeller = PseudoLabeller(cfg.teacher)
+    attitude = uses_attitude(cfg)
     open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
                                           supervised=sfm if real else cfg.supervision != "none",
-                                          depth_cap=cfg.supervision_max_depth, labeller=labeller if real else None)
+                                          depth_cap=cfg.supervision_max_depth, labeller=labeller if real else None,
+                                          attitude=attitude)
     synthetic = [open_(q, False) for q in synthetic_seqs]
     real = [open_(q, True) for q in real_seqs]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)
     data = TripletData(synthetic, real, cfg.mix, cfg.seed, augment,
-                       supervised=cfg.supervision != "none" or sfm or labeller is not None)
+                       supervised=cfg.supervision != "none" or sfm or labeller is not None, attitude=attitude)
     return data, val_sequences, camera
 
 
@@ -216,7 +225,7 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
     low, high = depth_range(cfg)
     pose_input = "pair" if cfg.pose_input == "auto" else cfg.pose_input
     return DepthPoseModel(cfg.num_scales, low, high, depth_output=depth_output(cfg), pose_input=pose_input,
-                          translation_scale=translation_scale(cfg))
+                          translation_scale=translation_scale(cfg), attitude_input=cfg.attitude_input)
 
 
 def initial_model(cfg: TrainConfig, resume_record: dict | None) -> DepthPoseModel:
@@ -234,6 +243,9 @@ def initial_model(cfg: TrainConfig, resume_record: dict | None) -> DepthPoseMode
         if flag != "auto" and flag != options[key]:
             raise UserError(f"--init {cfg.init} was trained with --{key.replace('_', '-')} {options[key]}, not {flag}; "
                             f"leave the flag out to keep the checkpoint's")
+    if cfg.attitude_input and not options["attitude_input"]:
+        raise UserError(f"--init {cfg.init} was trained without --attitude-input; a network cannot gain an input "
+                        f"channel in fine-tuning: train from scratch or leave --attitude-input out")
     torch.manual_seed(cfg.seed)
     model = DepthPoseModel(cfg.num_scales, record["min_depth"], record["max_depth"], **options)
     load_weights(model, record, cfg.init)

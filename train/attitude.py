@@ -1,0 +1,58 @@
+"""The camera's attitude as a network input (`scenegen train --attitude-input`): one extra input channel holding, at
+every pixel, the sine of its ray's elevation above the horizon (-1 straight down, 0 on the horizon).
+
+A monocular network otherwise has to guess from the picture how the camera is tilted, and a ground plane's depth is
+that tilt: in a Z-up world a flat ground seen from height h has depth h / -sin(elevation) along a ray, so with the
+map the network sees the ramp of every view (oblique or nadir) instead of inferring it. The attitude is what a
+drone knows anyway (gimbal and IMU log, or the photos' structure from motion: `scenegen gt-real`); synthetic frames
+carry it exactly. Only pitch and roll enter: the map does not change with the heading.
+
+Conventions (DESIGN.md): cameras are OpenCV (x right, y down, z forward), poses camera-to-world, the world Z-up.
+The map is a function of the canvas's intrinsics and the up direction in camera coordinates, so it follows every
+crop, resize and flip exactly when it is computed after them (mirroring the image mirrors camera x: up_x changes
+sign)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+ATTITUDE_CHANNELS = 1
+
+
+def up_in_camera(camera_to_world: np.ndarray | torch.Tensor):
+    """(..., 4, 4) camera-to-world poses -> (..., 3) the world's up (+Z) in camera coordinates (R^T e_z: the
+    rotation's third row)."""
+    return camera_to_world[..., 2, :3]
+
+
+def mirror_up(up: torch.Tensor, flip: torch.Tensor) -> torch.Tensor:
+    """up (B, ..., 3) of images mirrored left-right where flip (B,) is true: camera x changes sign."""
+    sign = torch.where(flip, -1.0, 1.0).to(up.dtype).reshape(-1, *([1] * (up.dim() - 1)))
+    return torch.cat([up[..., :1] * sign, up[..., 1:]], dim=-1)
+
+
+def elevation_map(K: torch.Tensor, up: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """K (B, 3, 3) and up (B, 3) -> (B, 1, height, width): sin of each pixel ray's elevation above the horizon.
+
+    A pixel (u, v) (centre at integer coordinates, DESIGN.md) looks along K^-1 (u, v, 1); the sine of its elevation
+    is its unit direction's component along up."""
+    K, up = K.float(), up.float()
+    v, u = torch.meshgrid(torch.arange(height, dtype=torch.float32, device=K.device),
+                          torch.arange(width, dtype=torch.float32, device=K.device), indexing="ij")
+    x = (u[None] - K[:, 0, 2, None, None]) / K[:, 0, 0, None, None]
+    y = (v[None] - K[:, 1, 2, None, None]) / K[:, 1, 1, None, None]
+    up = up / up.norm(dim=-1, keepdim=True)
+    along = x * up[:, 0, None, None] + y * up[:, 1, None, None] + up[:, 2, None, None]
+    return (along / torch.sqrt(x * x + y * y + 1.0))[:, None]
+
+
+def with_attitude(images: torch.Tensor, K: torch.Tensor, up: torch.Tensor) -> torch.Tensor:
+    """images (B, 3, H, W) or triplets (B, T, 3, H, W), K (B, 3, 3) (one camera per batch element), up (B, 3) or
+    (B, T, 3) -> the same with the elevation map appended as a fourth channel."""
+    if images.dim() == 4:
+        H, W = images.shape[-2:]
+        return torch.cat([images, elevation_map(K, up, H, W).to(images.dtype)], dim=1)
+    B, T, _, H, W = images.shape
+    maps = elevation_map(K.repeat_interleave(T, 0), up.reshape(B * T, 3), H, W).reshape(B, T, 1, H, W)
+    return torch.cat([images, maps.to(images.dtype)], dim=2)
