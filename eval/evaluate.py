@@ -115,7 +115,11 @@ def evaluate(sequences: list[Sequence], source: DepthSource, settings: EvalSetti
                 if pred_valid is not None:
                     scored &= pred_valid
                 for b in BASELINE_NAMES:
-                    bm = image_metrics(baseline_prediction(b, gt, scored, max_depth), gt, scored, max_depth=max_depth)
+                    pred_b = baseline_prediction(b, gt, scored, max_depth, seq.intrinsics.K,
+                                                 seq.frames[pos].camera_to_world)
+                    if pred_b is None:       # level_ground of a frame without a pose
+                        continue
+                    bm = image_metrics(pred_b, gt, scored, max_depth=max_depth)
                     row["baselines"][b] = bm
                     base_rows[b].append(bm)
             rows.append(row)
@@ -136,7 +140,8 @@ def predictor_source(predictor) -> DepthSource:
     resolution with the sequence's camera; the pixels the model did not see (cropped away) are not scored, for
     the model nor for the trivial baselines beside it."""
     def source(seq: Sequence, position: int):
-        depth, seen = predictor.predict_seen(seq.rgb(position), seq.intrinsics)
+        depth, seen = predictor.predict_seen(seq.rgb(position), seq.intrinsics,
+                                              seq.frames[position].camera_to_world)
         return depth, (None if seen.all() else seen)
     return source
 

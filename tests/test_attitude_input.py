@@ -11,7 +11,8 @@ from kornia.geometry.transform import crop_and_resize, hflip  # noqa: E402
 
 from scenegen.camera import Intrinsics  # noqa: E402
 from scenegen.errors import UserError  # noqa: E402
-from train.attitude import elevation_map, mirror_up, up_in_camera, with_attitude  # noqa: E402
+from train.attitude import (GROUND_PRIOR_CAP, attitude_maps, elevation_map, ground_prior, mirror_up,  # noqa: E402
+                            up_in_camera, with_attitude)
 from train.augment import crop_resize_intrinsics, flip_intrinsics  # noqa: E402
 
 pytestmark = [pytest.mark.torch, pytest.mark.usefixtures("one_thread")]
@@ -77,7 +78,7 @@ def test_with_attitude_appends_one_channel_per_frame():
     K = torch.tensor(Intrinsics.from_fov(70.0, 16, 8).K, dtype=torch.float32)[None].repeat(2, 1, 1)
     up = torch.tensor(np.stack([up_in_camera(_look(p)) for p in (20, 50, 80, 90, 10, 0)]), dtype=torch.float32)
     out = with_attitude(torch.zeros(2, 3, 3, 8, 16), K, up.reshape(2, 3, 3))
-    assert out.shape == (2, 3, 4, 8, 16)
+    assert out.shape == (2, 3, 5, 8, 16)
     assert torch.allclose(out[1, 0, 3], elevation_map(K[:1], up[3:4], 8, 16)[0, 0])
 
 
@@ -88,7 +89,39 @@ def test_imagenet_weights_leave_the_attitude_channel_ignored(tmp_path):
     torch.save(ResNet18Encoder().state_dict(), path)
     enc = ResNet18Encoder(extra_channels=1)
     load_imagenet_weights(enc, path)
-    assert enc.conv1.weight.shape[1] == 4 and float(enc.conv1.weight.detach()[:, 3].abs().max()) == 0.0
+    assert enc.conv1.weight.shape[1] == 4 and float(enc.conv1.weight.detach()[:, 3:].abs().max()) == 0.0
+
+
+@pytest.mark.parametrize("pitch, roll", [(30.0, 0.0), (60.0, -10.0), (88.0, 3.0)])
+def test_ground_prior_is_the_level_ground_baseline(pitch, roll):
+    """The network's prior (from its two input channels) against eval/baselines.py's numpy level ground."""
+    from eval.baselines import level_ground_depth
+
+    K = Intrinsics.from_fov(71.0, 64, 48).K
+    pose = _look(pitch, roll)
+    prior = ground_prior(attitude_maps(torch.tensor(K)[None], torch.tensor(up_in_camera(pose))[None], 48, 64))[0, 0]
+    want = level_ground_depth(K, pose, (48, 64), max_depth=GROUND_PRIOR_CAP)
+    below = want < GROUND_PRIOR_CAP * 0.999
+    assert below.any() and np.allclose(prior.numpy()[below], want[below], rtol=1e-4)
+    assert np.allclose(prior.numpy()[~below], GROUND_PRIOR_CAP, rtol=1e-3)
+
+
+def test_a_ground_prior_model_that_outputs_one_number_predicts_a_level_ground():
+    from eval.baselines import level_ground_depth
+    from train.networks import DepthOnly, DepthPoseModel
+
+    model = DepthPoseModel(min_depth=1.0, max_depth=1000.0, depth_output="log", attitude_input=True,
+                           ground_prior=True)
+    for head in model.depth_decoder.heads:          # every pixel's sigmoid 0.5
+        torch.nn.init.zeros_(head.weight)
+        torch.nn.init.zeros_(head.bias)
+    K, pose = Intrinsics.from_fov(71.0, 64, 64).K, _look(35.0, 4.0)
+    x = with_attitude(torch.rand(1, 3, 64, 64), torch.tensor(K, dtype=torch.float32)[None],
+                      torch.tensor(up_in_camera(pose), dtype=torch.float32)[None])
+    depth = DepthOnly(model).eval()(x)[0, 0].detach().numpy()
+    want = level_ground_depth(K, pose, (64, 64), max_depth=GROUND_PRIOR_CAP) * np.sqrt(1000.0)
+    assert np.allclose(depth, want, rtol=1e-4)
+    assert torch.allclose(model.eval().depth(x)[0, 0], torch.from_numpy(depth), rtol=1e-5)
 
 
 @pytest.fixture(scope="module")
@@ -111,9 +144,10 @@ def test_attitude_model_trains_records_and_uses_the_pose(trained):
     from train.inference import load_predictor
 
     seq_dir, run = trained
-    assert load_checkpoint(run / "last.pt")["attitude_input"] is True
+    record = load_checkpoint(run / "last.pt")
+    assert record["attitude_input"] is True and record["ground_prior"] is True
     predictor, seq = load_predictor(run / "last.pt"), read_sequence(seq_dir)
-    assert predictor.net.encoder.conv1.in_channels == 4
+    assert predictor.net.encoder.conv1.in_channels == 5 and predictor.net.ground_prior
     rgb, pose = seq.rgb(2), seq.frames[2].camera_to_world
     level = pose @ np.diag([1.0, -1.0, -1.0, 1.0])          # the same position, the camera turned upside down
     a, b = predictor.predict(rgb, seq.intrinsics, pose), predictor.predict(rgb, seq.intrinsics, level)

@@ -1,5 +1,6 @@
-"""The camera's attitude as a network input (`scenegen train --attitude-input`): one extra input channel holding, at
-every pixel, the sine of its ray's elevation above the horizon (-1 straight down, 0 on the horizon).
+"""The camera's attitude as a network input (`scenegen train --attitude-input`): two extra input channels holding, at
+every pixel, the sine of its ray's elevation above the horizon (-1 straight down, 0 on the horizon) and the cosine
+of its angle to the optical axis; and the level-ground prior the model's depth is relative to (--ground-prior).
 
 A monocular network otherwise has to guess from the picture how the camera is tilted, and a ground plane's depth is
 that tilt: in a Z-up world a flat ground seen from height h has depth h / -sin(elevation) along a ray, so with the
@@ -10,14 +11,21 @@ carry it exactly. Only pitch and roll enter: the map does not change with the he
 Conventions (DESIGN.md): cameras are OpenCV (x right, y down, z forward), poses camera-to-world, the world Z-up.
 The map is a function of the canvas's intrinsics and the up direction in camera coordinates, so it follows every
 crop, resize and flip exactly when it is computed after them (mirroring the image mirrors camera x: up_x changes
-sign)."""
+sign).
+
+The ground prior: a level ground 1 m below the camera has planar depth cos(off-axis angle) / sin(depression) along
+a ray, which the two channels give. A model with the prior outputs depth = prior x its own depth mapping, so it
+predicts how far each pixel is from what a flat world would put there (on flat land: one number, the height) rather
+than the ramp itself; under median scaling the prior alone is eval/baselines.py's level_ground. Near and above the
+horizon the prior is capped at GROUND_PRIOR_CAP heights."""
 
 from __future__ import annotations
 
 import numpy as np
 import torch
 
-ATTITUDE_CHANNELS = 1
+ATTITUDE_CHANNELS = 2
+GROUND_PRIOR_CAP = 20.0     # heights: the prior's largest depth (a ray 2.9 deg below the horizon), also for the sky
 
 
 def up_in_camera(camera_to_world: np.ndarray | torch.Tensor):
@@ -47,12 +55,30 @@ def elevation_map(K: torch.Tensor, up: torch.Tensor, height: int, width: int) ->
     return (along / torch.sqrt(x * x + y * y + 1.0))[:, None]
 
 
+def attitude_maps(K: torch.Tensor, up: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """K (B, 3, 3) and up (B, 3) -> (B, 2, height, width): the elevation map and each ray's cosine to the optical
+    axis (its unit direction's z)."""
+    K = K.float()
+    v, u = torch.meshgrid(torch.arange(height, dtype=torch.float32, device=K.device),
+                          torch.arange(width, dtype=torch.float32, device=K.device), indexing="ij")
+    x = (u[None] - K[:, 0, 2, None, None]) / K[:, 0, 0, None, None]
+    y = (v[None] - K[:, 1, 2, None, None]) / K[:, 1, 1, None, None]
+    return torch.cat([elevation_map(K, up, height, width), (1.0 / torch.sqrt(x * x + y * y + 1.0))[:, None]], dim=1)
+
+
+def ground_prior(attitude: torch.Tensor) -> torch.Tensor:
+    """(B, 2, H, W) attitude channels -> (B, 1, H, W) planar depth of a level ground 1 m below the camera, capped at
+    GROUND_PRIOR_CAP (near and above the horizon)."""
+    sin_elevation, cos_axis = attitude[:, :1].float(), attitude[:, 1:2].float()
+    return cos_axis / torch.maximum(-sin_elevation, cos_axis / GROUND_PRIOR_CAP)
+
+
 def with_attitude(images: torch.Tensor, K: torch.Tensor, up: torch.Tensor) -> torch.Tensor:
     """images (B, 3, H, W) or triplets (B, T, 3, H, W), K (B, 3, 3) (one camera per batch element), up (B, 3) or
-    (B, T, 3) -> the same with the elevation map appended as a fourth channel."""
+    (B, T, 3) -> the same with the attitude maps appended (channels 3 and 4)."""
     if images.dim() == 4:
         H, W = images.shape[-2:]
-        return torch.cat([images, elevation_map(K, up, H, W).to(images.dtype)], dim=1)
+        return torch.cat([images, attitude_maps(K, up, H, W).to(images.dtype)], dim=1)
     B, T, _, H, W = images.shape
-    maps = elevation_map(K.repeat_interleave(T, 0), up.reshape(B * T, 3), H, W).reshape(B, T, 1, H, W)
+    maps = attitude_maps(K.repeat_interleave(T, 0), up.reshape(B * T, 3), H, W).reshape(B, T, ATTITUDE_CHANNELS, H, W)
     return torch.cat([images, maps.to(images.dtype)], dim=2)

@@ -29,6 +29,7 @@ def save_checkpoint(path: str | Path, model: DepthPoseModel, resolution: tuple[i
         "pose_input": model.pose_input,
         "translation_scale": float(model.pose_head.translation_scale),
         "attitude_input": bool(model.attitude_input),
+        "ground_prior": bool(model.ground_prior),
         "config": config,
         "model": {k: v.detach().cpu() for k, v in model.state_dict().items()},
         **extra,
@@ -70,7 +71,8 @@ def network_options(record: dict) -> dict:
     """The DepthPoseModel options a checkpoint was trained with (older checkpoints: the paper's)."""
     return {"depth_output": record.get("depth_output", "disparity"), "pose_input": record.get("pose_input", "pair"),
             "translation_scale": float(record.get("translation_scale", 1.0)),
-            "attitude_input": bool(record.get("attitude_input", False))}
+            "attitude_input": bool(record.get("attitude_input", False)),
+            "ground_prior": bool(record.get("ground_prior", False))}
 
 
 def load_weights(model: DepthPoseModel, record: dict, path: str | Path = "checkpoint") -> None:

@@ -80,6 +80,7 @@ class TrainConfig:
     # The camera's attitude as a fourth input channel (train/attitude.py): every frame, in training and at inference,
     # needs its camera-to-world pose (synthetic: exact; real: `scenegen gt-real`'s). With --init: the checkpoint's.
     attitude_input: bool = False
+    ground_prior: bool = True         # with --attitude-input: depth relative to the level ground of the attitude
     crop_min_scale: float = 0.8       # random crop keeps this fraction of each side at least (then resized back)
     flip_p: float = 0.5
     brightness: float = 0.2
@@ -147,6 +148,9 @@ HELP_TEXTS = {
     "attitude_input": "give the network the camera's pitch and roll: the sine of each pixel ray's elevation above the "
                       "horizon as a fourth input channel (every frame needs its pose, at inference too: synthetic "
                       "sequences have them, real ones from `scenegen gt-real`; with --init the checkpoint's choice)",
+    "ground_prior": "with --attitude-input: the network's depth is relative to that of a level ground seen with the "
+                    "camera's attitude (it predicts the departure from a flat world, not the ramp); "
+                    "--no-ground-prior: the attitude maps are only an input",
     "val_smoothing": "best.pt is kept where the mean of the last this-many validation figures is best",
     "precision": "fp32, bf16 (network under bfloat16 autocast; warp and losses stay fp32; 1.1-1.6x faster on "
                  "CPUs with AVX512-BF16, ~10x slower on CPUs without it) or auto (bf16 where the hardware has it)",

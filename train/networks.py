@@ -8,7 +8,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from train.attitude import ATTITUDE_CHANNELS
+from train.attitude import ATTITUDE_CHANNELS, ground_prior
 from train.resnet import RESNET18_CHANNELS, ResNet18Encoder
 from train.warp import pose_vector_to_matrix
 
@@ -118,14 +118,17 @@ class DepthPoseModel(nn.Module):
 
     def __init__(self, num_scales: int = 4, min_depth: float = 0.1, max_depth: float = 100.0,
                  depth_output: str = "disparity", pose_input: str = "pair", translation_scale: float = 1.0,
-                 attitude_input: bool = False):
+                 attitude_input: bool = False, ground_prior: bool = False):
         super().__init__()
         if depth_output not in DEPTH_OUTPUTS:
             raise ValueError(f"unknown depth output {depth_output!r}; expected one of {DEPTH_OUTPUTS}")
         if pose_input not in POSE_INPUTS:
             raise ValueError(f"unknown pose input {pose_input!r}; expected one of {POSE_INPUTS}")
-        # attitude_input: every image comes with train/attitude.py's elevation map as a fourth channel
-        self.attitude_input = bool(attitude_input)
+        # attitude_input: every image comes with train/attitude.py's attitude maps (channels 3 and 4); ground_prior
+        # (with it): the depth is relative to the level ground those maps give (train/attitude.py)
+        if ground_prior and not attitude_input:
+            raise ValueError("the ground prior needs the attitude input")
+        self.attitude_input, self.ground_prior = bool(attitude_input), bool(ground_prior)
         self.encoder = ResNet18Encoder(ATTITUDE_CHANNELS if self.attitude_input else 0)
         self.depth_decoder = DepthDecoder(num_scales=num_scales)
         self.pose_input = pose_input
@@ -133,9 +136,15 @@ class DepthPoseModel(nn.Module):
                           else PoseHead(translation_scale=translation_scale))
         self.min_depth, self.max_depth, self.depth_output = float(min_depth), float(max_depth), depth_output
 
-    def to_depth(self, s: torch.Tensor) -> torch.Tensor:
-        """A head's sigmoid output -> depth in metres (this model's mapping and range)."""
-        return sigmoid_to_depth(s, self.min_depth, self.max_depth, self.depth_output)
+    def to_depth(self, s: torch.Tensor, prior: torch.Tensor | None = None) -> torch.Tensor:
+        """A head's sigmoid output -> depth in metres (this model's mapping and range), times the level-ground prior
+        at the same resolution where the model has one (prior_of gives it)."""
+        depth = sigmoid_to_depth(s, self.min_depth, self.max_depth, self.depth_output)
+        return depth if prior is None else depth * prior
+
+    def prior_of(self, images: torch.Tensor) -> torch.Tensor | None:
+        """The level-ground prior (B, 1, H, W) of network inputs (B, C, H, W), or None for a model without one."""
+        return ground_prior(images[:, 3:3 + ATTITUDE_CHANNELS]) if self.ground_prior else None
 
     def forward(self, triplets: torch.Tensor):
         """Training forward pass. triplets (B, 3, C, H, W): (left, reference, right) network input (C = 3, or 4 with
@@ -158,7 +167,7 @@ class DepthPoseModel(nn.Module):
 
     def depth(self, images: torch.Tensor) -> torch.Tensor:
         """(B, C, H, W) in [0, 1] (C as forward's) -> (B, 1, H, W) depth in metres (finest scale)."""
-        return self.to_depth(self.depth_decoder(self.encoder(images))[0])
+        return self.to_depth(self.depth_decoder(self.encoder(images))[0], self.prior_of(images))
 
 
 class DepthOnly(nn.Module):
@@ -169,8 +178,9 @@ class DepthOnly(nn.Module):
         super().__init__()
         self.encoder, self.depth_decoder = model.encoder, model.depth_decoder
         self.min_depth, self.max_depth, self.depth_output = model.min_depth, model.max_depth, model.depth_output
-        self.attitude_input = model.attitude_input
+        self.attitude_input, self.ground_prior = model.attitude_input, model.ground_prior
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return sigmoid_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth,
-                                self.depth_output)
+        depth = sigmoid_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth,
+                                 self.depth_output)
+        return depth * ground_prior(images[:, 3:3 + ATTITUDE_CHANNELS]) if self.ground_prior else depth

@@ -62,7 +62,8 @@ def training_loss(model: DepthPoseModel, batch: dict, settings: ObjectiveSetting
     outputs, poses = [d.float() for d in outputs], [p.float() for p in poses]
     core = getattr(model, "module", model)
     H, W = clean.shape[-2:]
-    depth = scale_depths(outputs, core, H, W)
+    prior = core.prior_of(net_input[:, 1])      # None without the ground prior
+    depth = scale_depths(outputs, core, H, W, prior)
     zero = depth.sum() * 0.0
     losses = {"depth": zero, "pose": zero}
     warp_poses = poses
@@ -112,11 +113,13 @@ def known_targets(batch: dict, params: torch.Tensor | None, device) -> tuple[tor
     return depth, valid, rel
 
 
-def scale_depths(outputs: list[torch.Tensor], model: DepthPoseModel, H: int, W: int) -> torch.Tensor:
+def scale_depths(outputs: list[torch.Tensor], model: DepthPoseModel, H: int, W: int,
+                 prior: torch.Tensor | None = None) -> torch.Tensor:
     """Per-scale sigmoid outputs (B, 1, H/2**s, W/2**s) -> (S*B, 1, H, W) depth in metres, ordered (s, b): each
-    output upsampled (bilinear) to the input resolution, then mapped to depth."""
-    return torch.cat([model.to_depth(F.interpolate(d, size=(H, W), mode="bilinear", align_corners=False) if s else d)
-                      for s, d in enumerate(outputs)])
+    output upsampled (bilinear) to the input resolution, then mapped to depth (times the reference's level-ground
+    prior (B, 1, H, W) where the model has one)."""
+    return torch.cat([model.to_depth(F.interpolate(d, size=(H, W), mode="bilinear", align_corners=False) if s else d,
+                                     prior) for s, d in enumerate(outputs)])
 
 
 def smoothness_maps(outputs: list[torch.Tensor], model: DepthPoseModel) -> list[torch.Tensor]:

@@ -225,7 +225,8 @@ def build_model(cfg: TrainConfig) -> DepthPoseModel:
     low, high = depth_range(cfg)
     pose_input = "pair" if cfg.pose_input == "auto" else cfg.pose_input
     return DepthPoseModel(cfg.num_scales, low, high, depth_output=depth_output(cfg), pose_input=pose_input,
-                          translation_scale=translation_scale(cfg), attitude_input=cfg.attitude_input)
+                          translation_scale=translation_scale(cfg), attitude_input=cfg.attitude_input,
+                          ground_prior=cfg.attitude_input and cfg.ground_prior)
 
 
 def initial_model(cfg: TrainConfig, resume_record: dict | None) -> DepthPoseModel:

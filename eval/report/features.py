@@ -25,7 +25,7 @@ def feature_section(runner: PlanRunner) -> dict:
         for side in ("synthetic", "real"):
             seqs = runner.frames_of(f[side])
             per_seq = max(1, n // len(seqs))
-            feats[side] = np.stack([pred.pooled_features(seq.rgb(i), seq.intrinsics)
+            feats[side] = np.stack([pred.pooled_features(seq.rgb(i), seq.intrinsics, seq.frames[i].camera_to_world)
                                     for seq in seqs for i in evenly_spread(len(seq), per_seq)])
         # With a few dozen frames against 512 dimensions the distance is dominated by sampling noise, so it
         # is also given at matched counts next to its floor: the distance between two disjoint halves of

@@ -34,7 +34,8 @@ def qualitative_section(runner: PlanRunner, per_image: dict) -> tuple[dict, dict
             for tag, r in (("best", best), ("worst", worst)):
                 pos = pos_of[r["frame"]]
                 gt, mask = load_ground_truth(seq, pos)
-                pred, seen = runner.predictor(model, 0).predict_seen(seq.rgb(pos), seq.intrinsics)
+                pred, seen = runner.predictor(model, 0).predict_seen(seq.rgb(pos), seq.intrinsics,
+                                                                      seq.frames[pos].camera_to_world)
                 arrays[key].append({"tag": tag, "frame": r["frame"], "rgb": seq.rgb(pos), "pred": pred * r["scale"],
                                     "seen": seen, "gt": gt, "valid": valid_pixels(gt, mask, sequence_max_depth(seq)),
                                     HEADLINE: r[HEADLINE]})

@@ -30,7 +30,7 @@ def sgbm_section(runner: PlanRunner) -> dict:
                 pred = runner.predictor(s["compare"], 0)
 
                 def on_sgbm_pixels(sq, pos, pred=pred):
-                    depth, seen = pred.predict_seen(sq.rgb(pos), sq.intrinsics)
+                    depth, seen = pred.predict_seen(sq.rgb(pos), sq.intrinsics, sq.frames[pos].camera_to_world)
                     return depth, masks[pos] & seen
 
                 same = evaluate([seq], on_sgbm_pixels, EvalSettings(max_frames=runner.plan.budget.eval_frames,
