@@ -43,7 +43,7 @@ class CameraAwarePredictor:
     camera: ModelCamera | None
     device = torch.device("cpu")
     flip_average = False
-    attitude_input = False   # the model takes train/attitude.py's map: every image needs its camera-to-world pose
+    attitude_input = False   # the model takes train/attitude.py's maps: every image needs its camera-to-world pose
 
     def image_intrinsics(self, width: int, height: int, intrinsics: Intrinsics | None = None) -> Intrinsics:
         """The camera of a (width x height) image: `intrinsics` at that size, or without them (unknown focal length)
@@ -61,7 +61,7 @@ class CameraAwarePredictor:
     def network_input(self, x: torch.Tensor, intrinsics: Intrinsics | None = None,
                       camera_to_world: list | None = None) -> tuple[torch.Tensor, Placement]:
         """(B, 3, H, W) images of one camera -> (the canvas the network sees, its placement); a model that takes the
-        attitude gets the elevation map of each image's pose (camera_to_world: B (4, 4) poses) as a fourth channel."""
+        attitude gets the attitude maps of each image's pose (camera_to_world: B (4, 4) poses) as channels 3 and 4."""
         p = self.placement_for(x.shape[-1], x.shape[-2], intrinsics)
         canvas = place_images(x, p)
         if not self.attitude_input:
