@@ -77,7 +77,7 @@ class TrainConfig:
     pose_input: str = "auto"          # pair: (reference, matching image) per pose; triplet: all three (the paper's);
                                       # auto: pair, or with --init the checkpoint's
     num_scales: int = 4
-    # The camera's attitude as a fourth input channel (train/attitude.py): every frame, in training and at inference,
+    # The camera's attitude as two more input channels (train/attitude.py): every frame, in training and at inference,
     # needs its camera-to-world pose (synthetic: exact; real: `scenegen gt-real`'s). With --init: the checkpoint's.
     attitude_input: bool = False
     ground_prior: bool = True         # with --attitude-input: depth relative to the level ground of the attitude
@@ -146,7 +146,7 @@ HELP_TEXTS = {
     "pose_input": "pair (reference + one matching image per pose), triplet (all three frames, the paper's) or auto "
                   "(pair; with --init the checkpoint's)",
     "attitude_input": "give the network the camera's pitch and roll: the sine of each pixel ray's elevation above the "
-                      "horizon as a fourth input channel (every frame needs its pose, at inference too: synthetic "
+                      "horizon and its cosine to the optical axis as two more input channels (every frame needs its pose, at inference too: synthetic "
                       "sequences have them, real ones from `scenegen gt-real`; with --init the checkpoint's choice)",
     "ground_prior": "with --attitude-input: the network's depth is relative to that of a level ground seen with the "
                     "camera's attitude (it predicts the departure from a flat world, not the ramp); "

@@ -1,5 +1,5 @@
 """ONNX export of the depth path of a checkpoint: (1, 3, H, W) image in [0, 1] (with --attitude-input models
-(1, 4, H, W): the image and train/attitude.py's elevation map) -> (1, 1, H, W) depth in metres, in float32 or
+(1, 5, H, W): the image and train/attitude.py's two attitude maps) -> (1, 1, H, W) depth in metres, in float32 or
 (calibrated) int8."""
 
 from __future__ import annotations
