@@ -40,30 +40,30 @@ def mirror_up(up: torch.Tensor, flip: torch.Tensor) -> torch.Tensor:
     return torch.cat([up[..., :1] * sign, up[..., 1:]], dim=-1)
 
 
-def elevation_map(K: torch.Tensor, up: torch.Tensor, height: int, width: int) -> torch.Tensor:
-    """K (B, 3, 3) and up (B, 3) -> (B, 1, height, width): sin of each pixel ray's elevation above the horizon.
-
-    A pixel (u, v) (centre at integer coordinates, DESIGN.md) looks along K^-1 (u, v, 1); the sine of its elevation
-    is its unit direction's component along up."""
-    K, up = K.float(), up.float()
-    v, u = torch.meshgrid(torch.arange(height, dtype=torch.float32, device=K.device),
-                          torch.arange(width, dtype=torch.float32, device=K.device), indexing="ij")
-    x = (u[None] - K[:, 0, 2, None, None]) / K[:, 0, 0, None, None]
-    y = (v[None] - K[:, 1, 2, None, None]) / K[:, 1, 1, None, None]
-    up = up / up.norm(dim=-1, keepdim=True)
-    along = x * up[:, 0, None, None] + y * up[:, 1, None, None] + up[:, 2, None, None]
-    return (along / torch.sqrt(x * x + y * y + 1.0))[:, None]
-
-
-def attitude_maps(K: torch.Tensor, up: torch.Tensor, height: int, width: int) -> torch.Tensor:
-    """K (B, 3, 3) and up (B, 3) -> (B, 2, height, width): the elevation map and each ray's cosine to the optical
-    axis (its unit direction's z)."""
+def unit_rays(K: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """K (B, 3, 3) -> (B, 3, height, width): the unit direction, in camera coordinates, of every pixel's ray
+    K^-1 (u, v, 1) (pixel centres at integer coordinates, DESIGN.md)."""
     K = K.float()
     v, u = torch.meshgrid(torch.arange(height, dtype=torch.float32, device=K.device),
                           torch.arange(width, dtype=torch.float32, device=K.device), indexing="ij")
     x = (u[None] - K[:, 0, 2, None, None]) / K[:, 0, 0, None, None]
     y = (v[None] - K[:, 1, 2, None, None]) / K[:, 1, 1, None, None]
-    return torch.cat([elevation_map(K, up, height, width), (1.0 / torch.sqrt(x * x + y * y + 1.0))[:, None]], dim=1)
+    rays = torch.stack([x, y, torch.ones_like(x)], dim=1)
+    return rays / rays.norm(dim=1, keepdim=True)
+
+
+def elevation_map(K: torch.Tensor, up: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """K (B, 3, 3) and up (B, 3) -> (B, 1, height, width): sin of each pixel ray's elevation above the horizon, its
+    unit direction's component along up."""
+    return attitude_maps(K, up, height, width)[:, :1]
+
+
+def attitude_maps(K: torch.Tensor, up: torch.Tensor, height: int, width: int) -> torch.Tensor:
+    """K (B, 3, 3) and up (B, 3) -> (B, 2, height, width): the elevation map and each ray's cosine to the optical
+    axis (its unit direction's z)."""
+    rays = unit_rays(K, height, width)
+    up = up.float() / up.float().norm(dim=-1, keepdim=True)
+    return torch.cat([torch.einsum("bchw,bc->bhw", rays, up)[:, None], rays[:, 2:]], dim=1)
 
 
 def ground_prior(attitude: torch.Tensor) -> torch.Tensor:
@@ -73,12 +73,17 @@ def ground_prior(attitude: torch.Tensor) -> torch.Tensor:
     return cos_axis / torch.maximum(-sin_elevation, cos_axis / GROUND_PRIOR_CAP)
 
 
+def input_ground_prior(images: torch.Tensor) -> torch.Tensor:
+    """(B, 3 + ATTITUDE_CHANNELS, H, W) network input (with_attitude's) -> (B, 1, H, W) its ground prior."""
+    return ground_prior(images[:, 3:3 + ATTITUDE_CHANNELS])
+
+
 def with_attitude(images: torch.Tensor, K: torch.Tensor, up: torch.Tensor) -> torch.Tensor:
     """images (B, 3, H, W) or triplets (B, T, 3, H, W), K (B, 3, 3) (one camera per batch element), up (B, 3) or
     (B, T, 3) -> the same with the attitude maps appended (channels 3 and 4)."""
-    if images.dim() == 4:
-        H, W = images.shape[-2:]
-        return torch.cat([images, attitude_maps(K, up, H, W).to(images.dtype)], dim=1)
-    B, T, _, H, W = images.shape
-    maps = attitude_maps(K.repeat_interleave(T, 0), up.reshape(B * T, 3), H, W).reshape(B, T, ATTITUDE_CHANNELS, H, W)
-    return torch.cat([images, maps.to(images.dtype)], dim=2)
+    if images.dim() == 5:
+        B, T = images.shape[:2]
+        flat = with_attitude(images.flatten(0, 1), K.repeat_interleave(T, 0), up.reshape(B * T, 3))
+        return flat.reshape(B, T, *flat.shape[1:])
+    H, W = images.shape[-2:]
+    return torch.cat([images, attitude_maps(K, up, H, W).to(images.dtype)], dim=1)

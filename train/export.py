@@ -46,7 +46,8 @@ def export_onnx(checkpoint: str | Path, onnx_path: str | Path, int8_calibration:
         precision = f"int8 (static, calibrated on {len(batches)} images)" if batches is not None else "float32"
         for key, value in {"architecture": record["architecture"], "resolution": json.dumps([width, height]),
                            "input": (f"image (1, {channels}, H, W): RGB in [0, 1]"
-                                     + (" and the sine of each pixel ray's elevation" if model.attitude_input else "")),
+                                     + (", then each pixel ray's elevation sine and off-axis cosine (train/attitude.py)"
+                                        if model.attitude_input else "")),
                            "output": "depth (1, 1, H, W) metres", "attitude_input": json.dumps(model.attitude_input),
                            "min_depth": str(record["min_depth"]), "max_depth": str(record["max_depth"]),
                            "depth_output": record.get("depth_output", "disparity"), "precision": precision,

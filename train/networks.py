@@ -8,7 +8,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from train.attitude import ATTITUDE_CHANNELS, ground_prior
+from train.attitude import ATTITUDE_CHANNELS, input_ground_prior
 from train.resnet import RESNET18_CHANNELS, ResNet18Encoder
 from train.warp import pose_vector_to_matrix
 
@@ -144,11 +144,11 @@ class DepthPoseModel(nn.Module):
 
     def prior_of(self, images: torch.Tensor) -> torch.Tensor | None:
         """The level-ground prior (B, 1, H, W) of network inputs (B, C, H, W), or None for a model without one."""
-        return ground_prior(images[:, 3:3 + ATTITUDE_CHANNELS]) if self.ground_prior else None
+        return input_ground_prior(images) if self.ground_prior else None
 
     def forward(self, triplets: torch.Tensor):
-        """Training forward pass. triplets (B, 3, C, H, W): (left, reference, right) network input (C = 3, or 4 with
-        the attitude map) ->
+        """Training forward pass. triplets (B, 3, C, H, W): (left, reference, right) network input (C = 3, or 5 with
+        the attitude maps) ->
         (sigmoid outputs [(B, 1, H/2**s, W/2**s)] of the reference, [ref->left, ref->right] poses (B, 4, 4)).
 
         It is `forward` (not a helper beside it) so that DistributedDataParallel sees the whole step."""
@@ -171,7 +171,7 @@ class DepthPoseModel(nn.Module):
 
 
 class DepthOnly(nn.Module):
-    """The inference graph: (B, C, H, W) images in [0, 1] (C = 3, or 4 with the attitude map) -> (B, 1, H, W) depth;
+    """The inference graph: (B, C, H, W) images in [0, 1] (C = 3, or 5 with the attitude maps) -> (B, 1, H, W) depth;
     what ONNX export writes."""
 
     def __init__(self, model: DepthPoseModel):
@@ -183,4 +183,4 @@ class DepthOnly(nn.Module):
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         depth = sigmoid_to_depth(self.depth_decoder(self.encoder(images))[0], self.min_depth, self.max_depth,
                                  self.depth_output)
-        return depth * ground_prior(images[:, 3:3 + ATTITUDE_CHANNELS]) if self.ground_prior else depth
+        return depth * input_ground_prior(images) if self.ground_prior else depth

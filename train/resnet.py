@@ -59,9 +59,9 @@ class ResNet18Encoder(nn.Module):
                 nn.init.zeros_(m.bias)
 
     def forward(self, images: torch.Tensor) -> list[torch.Tensor]:
-        x = (images - IMAGENET_MEAN) / IMAGENET_STD
+        x = (images[:, :3] - IMAGENET_MEAN) / IMAGENET_STD
         if self.extra_channels:
-            x = torch.cat([x[:, :3], images[:, 3:]], dim=1)
+            x = torch.cat([x, images[:, 3:]], dim=1)
         f0 = self.relu(self.bn1(self.conv1(x)))
         f1 = self.layer1(self.maxpool(f0))
         f2 = self.layer2(f1)

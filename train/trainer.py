@@ -172,16 +172,6 @@ def optional_split(dataset: str, split: str) -> list:
     return sequence_folders(dataset, split) if has else []
 
 
-def init_camera(cfg: TrainConfig) -> ModelCamera | None:
-    """The camera of the --init checkpoint (None without --init, or for a checkpoint that records none)."""
-    return checkpoint_camera(load_checkpoint(cfg.init)) if cfg.init else None
-
-
-def uses_attitude(cfg: TrainConfig) -> bool:
-    """The network takes the attitude map (--attitude-input, or with --init the checkpoint's choice)."""
-    return bool(network_options(load_checkpoint(cfg.init))["attitude_input"]) if cfg.init else cfg.attitude_input
-
-
 def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCamera]:
     """The training triplets, the validation worlds (empty: validate on held-out runs of the training data) and
     the camera the model is trained for (every frame is brought to it, never squashed)."""
@@ -194,7 +184,10 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
     val_fraction = 0.0 if val_sequences else cfg.val_fraction
     synthetic_seqs = [read_training_sequence(f) for f in train_folders]
     real_seqs = [read_training_sequence(f) for f in cfg.real]
-    camera = choose_model_camera(synthetic_seqs or real_seqs, width, height, cfg.hfov_deg, init_camera(cfg))
+    init = load_checkpoint(cfg.init) if cfg.init else None     # its camera (where it records one) and inputs
+    camera = choose_model_camera(synthetic_seqs or real_seqs, width, height, cfg.hfov_deg,
+                                 checkpoint_camera(init) if init else None)
+    attitude = network_options(init)["attitude_input"] if init else cfg.attitude_input   # the map is an input
     sfm = "sfm" in cfg.real_supervision
     if sfm and cfg.supervision == "depth+pose":
         for q in real_seqs:
@@ -206,7 +199,6 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
         from train.pseudo_labels import PseudoLabeller
 
         labeller = PseudoLabeller(cfg.teacher)
-    attitude = uses_attitude(cfg)
     open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
                                           supervised=sfm if real else cfg.supervision != "none",
                                           depth_cap=cfg.supervision_max_depth, labeller=labeller if real else None,
