@@ -117,6 +117,48 @@ def test_triplets_never_straddle_a_cut():
     assert triplets_in_runs(runs(frames, (0, 3)), 1) == [(0, 1, 2)]
 
 
+def test_every_frame_of_a_run_is_a_reference_with_references_all():
+    frames = _frames(list(range(10)) + [12, 13, 14], segments=[0] * 4 + [1] * 9, times=list(range(7)) + [20, 21, 22, 23, 24, 25])
+    cuts = cut_after(frames)
+    for offset in (1, 2, 3):
+        centred = triplets_in_runs(runs(frames), offset)
+        every = triplets_in_runs(runs(frames), offset, "all")
+        assert set(centred) <= set(every)
+        for left, ref, right in every:
+            assert not cuts[min(left, ref):max(ref, right)].any(), (left, ref, right)
+            assert abs(ref - left) == offset and abs(right - ref) == offset, (left, ref, right)
+        # every frame with a neighbour `offset` away inside its run is a reference, once (in a run of 3 at offset 2
+        # the middle frame has none)
+        expected = [p for run in runs(frames) for i, p in enumerate(run) if i >= offset or i + offset < len(run)]
+        assert [t[1] for t in every] == expected, offset
+    # run [0, 1, 2, 3] at offset 2: the two ends and the frames beside them use their one neighbour twice
+    assert triplets_in_runs([[0, 1, 2, 3]], 2, "all") == [(2, 0, 2), (3, 1, 3), (0, 2, 0), (1, 3, 1)]
+    with pytest.raises(ValueError):
+        triplets_in_runs([[0, 1, 2]], 1, "some")
+
+
+def test_references_all_trains_on_every_frame_of_the_toy_world(sequence, tmp_path):
+    from train.trainer import build_data, train
+
+    centred, _, _ = build_data(_cfg(sequence, tmp_path / "c", frame_offset=2))
+    every, _, _ = build_data(_cfg(sequence, tmp_path / "a", frame_offset=2, references="all"))
+    assert (sum(map(len, centred.pools)), sum(map(len, every.pools))) == (8, 12)
+    run = train(_cfg(sequence, tmp_path / "run", max_steps=6, frame_offset=2, references="all"), log=lambda s: None)
+    start = json.loads((run / "metrics.jsonl").read_text().splitlines()[0])
+    assert start["train_triplets"] == 12
+    assert json.loads((run / "config.json").read_text())["references"] == "all"
+    assert np.isfinite(_train_losses(run)).all()
+
+
+def test_references_must_be_a_known_rule(tmp_path, capsys):
+    from scenegen.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["train", "--data", str(tmp_path), "--references", "ends"])
+    assert exit_.value.code != 0
+    assert "--references" in capsys.readouterr().err
+
+
 def test_mix_draws_real_elements_at_the_asked_rate():
     order = epoch_order(2000, 500, 0.3, seed=1, epoch=0)
     share = np.mean([pool for pool, _ in order])

@@ -7,13 +7,15 @@ import dataclasses
 from scenegen.config import add_dataclass_arguments, load_toml, resolve_config
 from train.config import HELP_TEXTS, INIT_RESOLUTION, TrainConfig, apply_preset
 from train.precision import PRECISIONS
+from train.triplets import REFERENCES
 
 HELP = "train the self-supervised depth network"
 
 
 def add_arguments(parser) -> None:
     add_dataclass_arguments(parser, TrainConfig, help_texts=HELP_TEXTS,
-                            choices={"device": ["auto", "cpu", "cuda"], "precision": list(PRECISIONS)})
+                            choices={"device": ["auto", "cpu", "cuda"], "precision": list(PRECISIONS),
+                                     "references": list(REFERENCES)})
 
 
 def config_from_args(args) -> TrainConfig:

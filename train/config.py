@@ -10,6 +10,7 @@ from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
 from train.precision import PRECISIONS
 from train.schedule import LR_SCHEDULES
 from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
+from train.triplets import REFERENCES
 
 RESOLUTION_MULTIPLE = 32  # the encoder downsamples 5 times
 REAL_SIGNALS = ("photometric", "sfm", "pseudo")
@@ -36,6 +37,10 @@ class TrainConfig:
     batch_size: int = 20
     frame_offset: int = 0             # 0: automatic per sequence (see triplets.choose_frame_offset)
     target_flow: float = 0.03         # automatic offset: wanted median parallax as a fraction of the width
+    # Which frames are references (train/triplets.py): centred (Monodepth2's: a neighbour on both sides) or all
+    # (a run's end frames too, with their one neighbour on both sides); 12-frame flights at offset 4-5 give 2-4
+    # references of 12 the first way, 12 the second
+    references: str = "centred"
     init: str = ""                    # checkpoint whose weights start the run (fine-tuning)
     resume: bool = False              # continue --out from its last.pt, exactly
     device: str = "auto"
@@ -119,6 +124,8 @@ HELP_TEXTS = {
     "lr_decay_at": "--lr-schedule step: the fraction of the run's steps after which the rate is decayed",
     "lr_decay": "--lr-schedule step: the factor the rate is multiplied by",
     "max_steps": "stop after this many steps (0 = run all epochs)",
+    "references": "which frames are references: centred (a matching image --frame-offset away on both sides, "
+                  "Monodepth2's triplets) or all (the ends of every run too, their one neighbour on both sides)",
     "frame_offset": "frames between reference and matching images (0 = chosen per sequence from the poses)",
     "init": "checkpoint to start from (fine-tuning)",
     "resume": "continue the run in --out from its last.pt with identical results",
@@ -239,6 +246,8 @@ def validate(cfg: TrainConfig) -> TrainConfig:
         raise UserError(f"--depth-output {cfg.depth_output} is not one of auto, {', '.join(DEPTH_OUTPUTS)}")
     if cfg.pose_input not in ("auto",) + POSE_INPUTS:
         raise UserError(f"--pose-input {cfg.pose_input} is not one of auto, {', '.join(POSE_INPUTS)}")
+    if cfg.references not in REFERENCES:
+        raise UserError(f"--references {cfg.references} is not one of {', '.join(REFERENCES)}")
     if cfg.depth_loss not in DEPTH_LOSSES:
         raise UserError(f"--depth-loss {cfg.depth_loss} is not one of {', '.join(DEPTH_LOSSES)}")
     if cfg.depth_loss == "ssi" and cfg.supervision == "depth+pose":

@@ -141,7 +141,7 @@ def choose_model_camera(sequences: list[Sequence], width: int, height: int, hfov
 
 def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_flow: float,
                 val_fraction: float, is_real: bool, supervised: bool = False, depth_cap: float = 0.0,
-                labeller=None, attitude: bool = False) -> SequenceSource:
+                labeller=None, attitude: bool = False, references: str = "centred") -> SequenceSource:
     """Prepare a sequence's triplets for training on camera; a sequence too short for one triplet is a UserError.
     With attitude (the network takes train/attitude.py's map) only triplets whose three poses are known are kept."""
     folder = seq.folder
@@ -150,13 +150,14 @@ def open_source(seq: Sequence, camera: ModelCamera, frame_offset: int, target_fl
     offset = frame_offset or choose_frame_offset(poses, intr.fx, intr.width, median_depth(seq), target_flow)
     n_val = int(round(len(seq) * val_fraction))
     split = len(seq) - n_val
-    train_t = triplets_in_runs(runs(seq.frames, (0, split)), offset)
-    val_t = triplets_in_runs(runs(seq.frames, (split, len(seq))), offset)
+    train_t = triplets_in_runs(runs(seq.frames, (0, split)), offset, references)
+    val_t = triplets_in_runs(runs(seq.frames, (split, len(seq))), offset, references)
     if not train_t or n_val == 0:  # too short to hold anything out: train on all of it
         split, val_t = len(seq), []
-        train_t = triplets_in_runs(runs(seq.frames), offset)
+        train_t = triplets_in_runs(runs(seq.frames), offset, references)
     if not train_t:
-        raise UserError(f"sequence {folder} has no run of {2 * offset + 1} frames without a cut for frame offset "
+        needed = 2 * offset + 1 if references == "centred" else offset + 1
+        raise UserError(f"sequence {folder} has no run of {needed} frames without a cut for frame offset "
                         f"{offset}; give more frames or a smaller --frame-offset")
     if attitude:
         train_t, val_t = (posed_triplets(seq, t) for t in (train_t, val_t))

@@ -202,7 +202,7 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
     open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
                                           supervised=sfm if real else cfg.supervision != "none",
                                           depth_cap=cfg.supervision_max_depth, labeller=labeller if real else None,
-                                          attitude=attitude)
+                                          attitude=attitude, references=cfg.references)
     synthetic = [open_(q, False) for q in synthetic_seqs]
     real = [open_(q, True) for q in real_seqs]
     augment = AugmentSettings(cfg.crop_min_scale, cfg.flip_p, cfg.brightness, cfg.contrast, cfg.saturation, cfg.hue)

@@ -51,9 +51,29 @@ def runs(frames: list[FrameRecord], limit: tuple[int, int] | None = None) -> lis
     return out
 
 
-def triplets_in_runs(run_list: list[list[int]], offset: int) -> list[tuple[int, int, int]]:
-    """(left, reference, right) positions, offset apart, each triplet inside one run."""
-    return [(run[i - offset], run[i], run[i + offset]) for run in run_list for i in range(offset, len(run) - offset)]
+REFERENCES = ("centred", "all")
+
+
+def triplets_in_runs(run_list: list[list[int]], offset: int, references: str = "centred") -> list[tuple[int, int, int]]:
+    """(left, reference, right) positions, offset apart, each triplet inside one run.
+
+    references "centred": only positions with a neighbour `offset` away on both sides are references (Monodepth2's
+    triplets; the first and last `offset` frames of every run are only ever matching images). "all": every position
+    with a neighbour on at least one side is a reference; at a run's end the missing neighbour is the present one
+    (left == right), so the photometric term sees one matching image instead of two. Short flights lose most of
+    their frames as references the first way (12 frames at offset 5: 2 of 12) and none the second."""
+    if references not in REFERENCES:
+        raise ValueError(f"references {references!r} is not one of {REFERENCES}")
+    if references == "centred":
+        return [(run[i - offset], run[i], run[i + offset]) for run in run_list for i in range(offset, len(run) - offset)]
+    out = []
+    for run in run_list:
+        for i in range(len(run)):
+            left = run[i - offset] if i >= offset else None
+            right = run[i + offset] if i + offset < len(run) else None
+            if left is not None or right is not None:
+                out.append((left if left is not None else right, run[i], right if right is not None else left))
+    return out
 
 
 def median_parallax_px(poses: np.ndarray, fx: float, median_depth: float, offset: int) -> float:
