@@ -165,6 +165,12 @@ def chain_similarity(first: tuple, second: tuple) -> tuple[float, np.ndarray, np
     return s2 * s1, np.asarray(R2) @ np.asarray(R1), s2 * np.asarray(R2) @ np.asarray(t1, float) + np.asarray(t2, float)
 
 
+def apply_similarity(similarity, x: np.ndarray) -> np.ndarray:
+    """(N, 3) points through (s, R, t): s R x + t."""
+    s, R, t = similarity
+    return s * np.asarray(x, float) @ np.asarray(R).T + t
+
+
 def rotation_about(R: np.ndarray, pivot: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     """(1, R, t) of the rotation x -> R (x - pivot) + pivot."""
     pivot = np.asarray(pivot, float)

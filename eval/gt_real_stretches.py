@@ -13,7 +13,8 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from eval.gt_real import GtRealOptions, depth_summary, reconstruct, sequence_gps
+from eval.gps_alignment import sequence_gps
+from eval.gt_real import GtRealOptions, depth_summary, reconstruct
 from render.sequence import Sequence
 from scenegen.errors import UserError
 

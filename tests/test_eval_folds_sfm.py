@@ -60,7 +60,7 @@ def _assert_separate_stretches_in_one_gps_frame(sub, stats):
     on its own (one model over both folds one onto the other), and both are placed in one ENU frame by their GPS."""
     import numpy as np
 
-    from eval.gt_real import gps_to_enu, sequence_gps
+    from eval.gps_alignment import gps_to_enu, sequence_gps
 
     assert stats["by_stretch"] and [s["frame_indices"] for s in stats["stretches"]] == [[0, 7], [15, 22]]
     assert all(s["registered_frames"] >= 3 for s in stats["stretches"])

@@ -17,7 +17,8 @@ from eval.geo import (
     rotation_about,
     rotation_between,
 )
-from eval.gt_real import GtRealOptions, align_to_gps, check_options, gps_consistent
+from eval.gps_alignment import align_to_gps, gps_consistent
+from eval.gt_real_options import GtRealOptions, check_options
 from eval.sparse_depth import project_points, splat_sparse_depth
 from scenegen.camera import Intrinsics, look_at
 from scenegen.errors import UserError

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from eval.gt_real import STATS_FILE, frame_gps
+from eval.gps_alignment import frame_gps
+from eval.gt_real import STATS_FILE
 from eval.match.envelope import (back_project, bank_deg, ground_below, motion, percentiles, pitch_deg,
                                  pooled_percentiles, position_bins, position_histogram, roll_deg)
 from render.sequence import Sequence, read_sequence
