@@ -173,17 +173,40 @@ def test_attitude_model_evaluates_a_posed_sequence_and_exports(trained, tmp_path
     assert np.allclose(onnx.predict(seq.rgb(3), seq.intrinsics, pose), want, rtol=1e-3, atol=1e-3)
 
 
-def test_predict_on_a_photo_folder_refuses_an_attitude_model(trained, tmp_path):
+def test_predict_runs_an_attitude_model_on_drone_photos_as_on_the_posed_sequence(trained, tmp_path):
+    from PIL import Image
+
+    from render.exr import read_depth_exr
     from render.sequence import read_sequence
-    from render.images import write_png
+    from tests.test_gimbal import write_drone_photo
     from train.cli_predict import predict_folder
+    from train.gimbal import gimbal_pose
+    from train.inference import load_predictor
 
     seq_dir, run = trained
-    (tmp_path / "photos").mkdir()
-    write_png(tmp_path / "photos" / "a.png", read_sequence(seq_dir).rgb(0))
-    with pytest.raises(UserError, match="attitude"):
-        predict_folder(str(run / "last.pt"), str(tmp_path / "photos"), str(tmp_path / "out"))
-    assert not (tmp_path / "out").exists()
+    seq, predictor = read_sequence(seq_dir), load_predictor(run / "last.pt")
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    angles = [(0.0, -40.0, 0.0), (90.0, -25.0, 3.0)]
+    for k, a in enumerate(angles):
+        write_drone_photo(photos / f"p{k}.jpg", seq.rgb(k), a)
+    fx = seq.intrinsics.fx
+    predict_folder(str(run / "last.pt"), str(photos), str(tmp_path / "out"), focal_px=fx, log=lambda s: None)
+    for k, a in enumerate(angles):
+        rgb = np.asarray(Image.open(photos / f"p{k}.jpg").convert("RGB"))
+        want, seen = predictor.predict_seen(rgb, seq.intrinsics, gimbal_pose(a))
+        assert np.allclose(read_depth_exr(tmp_path / "out" / "depth" / f"p{k}.exr")[seen], want[seen], rtol=1e-5)
+    other = predictor.predict_seen(rgb, seq.intrinsics, gimbal_pose((90.0, -70.0, 3.0)))[0]
+    assert not np.allclose(other[seen], want[seen], rtol=1e-3)     # the XMP's attitude is the one used
+    # a sequence's own rgb/ takes the poses of its cameras.json
+    predict_folder(str(run / "last.pt"), str(seq_dir / "rgb"), str(tmp_path / "out_seq"), log=lambda s: None)
+    want = predictor.predict(seq.rgb(1), seq.intrinsics, seq.frames[1].camera_to_world)
+    assert np.allclose(read_depth_exr(tmp_path / "out_seq" / "depth" / "000001.exr"), want, rtol=1e-5)
+    # one photo without gimbal angles (and a folder of only such): one sentence naming it, nothing written
+    Image.fromarray(seq.rgb(2)).save(photos / "plain.jpg")
+    with pytest.raises(UserError, match="plain.jpg"):
+        predict_folder(str(run / "last.pt"), str(photos), str(tmp_path / "out2"), focal_px=fx, log=lambda s: None)
+    assert not (tmp_path / "out2").exists()
 
 
 def test_real_frames_without_poses_are_refused(tmp_path):

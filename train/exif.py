@@ -1,4 +1,5 @@
-"""EXIF facts of a photo that the importer needs: focal length -> fx in pixels, capture time, GPS position."""
+"""EXIF facts of a photo that the importer needs: focal length -> fx in pixels, capture time, GPS position; and from
+its XMP the gimbal attitude a drone records (train/gimbal.py)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 from PIL import ExifTags, Image
 
 from scenegen.errors import UserError
+from train.gimbal import gimbal_from_xmp
 
 EXIF_IFD, GPS_IFD = 0x8769, 0x8825
 MM_PER_UNIT = {2: 25.4, 3: 10.0, 4: 1.0, 5: 0.001}  # FocalPlaneResolutionUnit: inch, cm, mm, micrometre
@@ -23,6 +25,7 @@ class PhotoExif:
     exif_width: int | None = None            # the width the focal-plane resolution refers to (original image)
     capture_time: float | None = None        # POSIX seconds (local time of the camera clock)
     gps: tuple[float, float, float] | None = None  # latitude, longitude (degrees), altitude (metres)
+    gimbal: tuple[float, float, float] | None = None  # yaw, pitch, roll (degrees; XMP, train/gimbal.py)
 
     def fx_at(self, width: int) -> float | None:
         """Focal length in pixels for the image resized to `width`; None when EXIF cannot tell."""
@@ -66,6 +69,7 @@ def read_exif(path: str | Path) -> PhotoExif:
         with Image.open(path) as im:
             raw = im.getexif()
             width = im.width
+            xmp = im.info.get("xmp")
     except (OSError, SyntaxError, ValueError) as exc:  # PIL reads to the end for PNG's eXIf chunk: truncation shows here
         raise UserError(f"image {path} cannot be read ({exc}); remove or replace it") from exc
     base = {ExifTags.TAGS.get(k, k): v for k, v in raw.items()}
@@ -77,6 +81,7 @@ def read_exif(path: str | Path) -> PhotoExif:
         out.focal_plane_px_per_mm = res / MM_PER_UNIT[unit]
         out.exif_width = int(ifd.get("ExifImageWidth") or width)
     out.capture_time = _capture_time(ifd, base)
+    out.gimbal = gimbal_from_xmp(xmp) if xmp else None
     lat = _degrees(gps_raw.get("GPSLatitude"), gps_raw.get("GPSLatitudeRef", "N"))
     lon = _degrees(gps_raw.get("GPSLongitude"), gps_raw.get("GPSLongitudeRef", "E"))
     if lat is not None and lon is not None:

@@ -1,6 +1,8 @@
 """`scenegen import-real`: a folder of photos or a video file -> a sequence folder (rgb, cameras.json with K
-from flags, a COLMAP model or EXIF, in that order, and no poses, meta.json), with cuts from numbering, capture
-time and GPS as segments."""
+from flags, a COLMAP model or EXIF, in that order, meta.json), with cuts from numbering, capture time and GPS as
+segments. Photos whose XMP holds a drone's gimbal attitude (train/gimbal.py) get a camera-to-world pose: that
+rotation, at their GPS position in east-north-up metres from the first photo (or at the origin without GPS); others
+get none. `scenegen gt-real` replaces them with its reconstruction's."""
 
 from __future__ import annotations
 
@@ -21,7 +23,8 @@ from scenegen.errors import UserError
 from train.colmap_intrinsics import colmap_intrinsics
 from train.config import parse_resolution
 from train.cuts import ShotChangeDetector, find_cuts, frame_number
-from train.exif import read_exif
+from train.exif import PhotoExif, read_exif
+from train.gimbal import gimbal_pose
 
 HELP = "turn a folder of photos or a video into a sequence folder"
 
@@ -89,6 +92,17 @@ def photo_folder(folder: Path, log=print) -> Path:
     return folder
 
 
+def gimbal_poses(exifs: list[PhotoExif]) -> list[np.ndarray | None]:
+    """Each photo's camera-to-world pose from its gimbal attitude (None without one), positioned by GPS in
+    east-north-up metres around the first photo where every photo has a GPS fix, else at the origin."""
+    from eval.geo import geodetic_to_enu
+
+    positions = np.zeros((len(exifs), 3))
+    if exifs and all(e.gps is not None for e in exifs):
+        positions = geodetic_to_enu(*np.array([e.gps for e in exifs]).T)
+    return [None if e.gimbal is None else gimbal_pose(e.gimbal, positions[i]) for i, e in enumerate(exifs)]
+
+
 def import_photos(folder: Path, cfg: ImportConfig, log=print) -> Path:
     folder = photo_folder(folder, log)
     paths = list_images(folder)
@@ -122,8 +136,9 @@ def import_photos(folder: Path, cfg: ImportConfig, log=print) -> Path:
     writer = SequenceWriter(cfg.out, intr.scaled(*size), None, {
         "kind": "real", "source": str(folder), "intrinsics_from": source, "cuts": reasons,
         "source_size": [width, height], "import_config": to_json(cfg)})
+    poses = gimbal_poses(exifs)
     for i, (p, exif) in enumerate(zip(paths, exifs)):
-        rec = writer.record_for(i, None, None if t0 is None else times[i] - t0, segments[i], with_depth=False)
+        rec = writer.record_for(i, poses[i], None if t0 is None else times[i] - t0, segments[i], with_depth=False)
         rec.extra["source"] = p.name
         if exif.gps is not None:
             rec.extra["gps"] = {"latitude": exif.gps[0], "longitude": exif.gps[1], "altitude": exif.gps[2]}
@@ -131,6 +146,10 @@ def import_photos(folder: Path, cfg: ImportConfig, log=print) -> Path:
     writer.finish()
     log(f"imported {len(paths)} photos into {cfg.out} ({size[0]}x{size[1]}, fx {intr.scaled(*size).fx:.1f} px from "
         f"{source}); {segments[-1] + 1} segments (cuts: {', '.join(f'{k} {len(v)}' for k, v in reasons.items())})")
+    posed = sum(p is not None for p in poses)
+    if posed:
+        log(f"camera attitude from the gimbal angles in the XMP of {posed} of {len(paths)} photos (poses in "
+            f"cameras.json; `scenegen gt-real` replaces them with its reconstruction's)")
     return Path(cfg.out)
 
 
