@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from train.gimbal import gimbal_from_xmp, gimbal_pose, gimbal_rotation, read_gimbal
+from train.exif import read_exif
+from train.gimbal import gimbal_from_xmp, gimbal_pose, gimbal_rotation
 
 RDF = 'xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#"'
 DJI = 'xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/"'
@@ -84,12 +85,12 @@ def test_xmp_in_dji_form_in_element_form_and_broken():
     assert gimbal_from_xmp(dji_xmp(float("nan"), -30, 0)) is None
 
 
-def test_read_gimbal_from_a_jpeg_and_none_without_xmp(tmp_path):
+def test_the_gimbal_of_a_jpeg_and_none_without_xmp(tmp_path):
     rgb = np.full((32, 48, 3), 120, np.uint8)
     write_drone_photo(tmp_path / "a.jpg", rgb, (45.0, -60.0, 2.0))
-    assert read_gimbal(tmp_path / "a.jpg") == (45.0, -60.0, 2.0)
+    assert read_exif(tmp_path / "a.jpg").gimbal == (45.0, -60.0, 2.0)
     Image.fromarray(rgb).save(tmp_path / "b.jpg")
-    assert read_gimbal(tmp_path / "b.jpg") is None
+    assert read_exif(tmp_path / "b.jpg").gimbal is None
 
 
 def test_import_real_writes_gimbal_poses_at_their_gps_positions(tmp_path):

@@ -54,15 +54,18 @@ def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool
     predictor = OnnxPredictor(onnx) if onnx else load_predictor(checkpoint, device)
     predictor.flip_average = flip_average
     cameras = FolderCameras(folder, focal_px, hfov_deg)
-    poses = [cameras.pose(p) if predictor.attitude_input else (None, "") for p in paths]
-    unposed = [p.name for p, (pose, _) in zip(paths, poses) if predictor.attitude_input and pose is None]
-    if unposed:
-        raise UserError(f"this model takes the camera's attitude (trained with --attitude-input), and {len(unposed)} "
-                        f"of the {len(paths)} images ({unposed[0]} first) have no pose: neither gimbal angles in "
-                        f"their XMP nor a pose in a sequence's cameras.json; import the photos (`scenegen "
-                        f"import-real`), reconstruct them (`scenegen gt-real`) and run predict on the sequence's rgb/")
-    if predictor.attitude_input:
-        log(f"camera attitude from {poses[0][1]}")
+    poses = [None] * len(paths)
+    if predictor.attitude_input:     # every pose known before anything is written
+        found = [cameras.pose(p) for p in paths]
+        unposed = [p.name for p, (pose, _) in zip(paths, found) if pose is None]
+        if unposed:
+            raise UserError(f"this model takes the camera's attitude (trained with --attitude-input), and "
+                            f"{len(unposed)} of the {len(paths)} images ({unposed[0]} first) have no pose: neither "
+                            f"gimbal angles in their XMP nor a pose in a sequence's cameras.json; import the photos "
+                            f"(`scenegen import-real`), reconstruct them (`scenegen gt-real`) and run predict on the "
+                            f"sequence's rgb/")
+        poses = [pose for pose, _ in found]
+        log(f"camera attitude from {found[0][1]}")
     if predictor.camera is None:
         log("the model records no camera (trained before cameras were recorded): images are resized to its "
             f"{predictor.resolution[0]}x{predictor.resolution[1]} as it was trained")
@@ -77,7 +80,7 @@ def predict_folder(checkpoint: str | None, images: str, out: str, colorbar: bool
             sources.add(source)
             log(f"{p.name}: camera from {source}" + ("" if intr else f"; assuming the model's "
                 f"{predictor.camera.hfov_deg:.1f} deg horizontal field of view (give --focal-px or --hfov-deg)"))
-        depth, seen = predictor.predict_seen(rgb, intr, poses[i][0])
+        depth, seen = predictor.predict_seen(rgb, intr, poses[i])
         depth = np.where(seen, depth, 0.0).astype(np.float32)
         write_depth_exr(out / "depth" / f"{p.stem}.exr", depth)
         write_png(out / "mask" / f"{p.stem}.png", np.where(seen, 255, 0).astype(np.uint8))

@@ -8,16 +8,15 @@ horizon (-90 straight down), roll about the optical axis, right side down positi
 Z up, here east-north-up (X east, Y north); the camera is OpenCV's (x right, y down, z forward).
 
 The XMP packet is parsed with the standard library's ElementTree; the DJI names are matched by local name, as
-attributes of rdf:Description (DJI's own form) or as child elements (what some tools rewrite them to)."""
+attributes of rdf:Description (DJI's own form) or as child elements (what some tools rewrite them to). The packet
+is read from the file with its EXIF (train/exif.py's read_exif, PhotoExif.gimbal)."""
 
 from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ElementTree
-from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 XMP_NAMES = {"yaw": "GimbalYawDegree", "pitch": "GimbalPitchDegree", "roll": "GimbalRollDegree"}
 
@@ -47,16 +46,6 @@ def gimbal_from_xmp(xmp: bytes | str) -> tuple[float, float, float] | None:
     except (KeyError, ValueError):
         return None
     return angles if all(math.isfinite(a) for a in angles) else None
-
-
-def read_gimbal(path: str | Path) -> tuple[float, float, float] | None:
-    """A photo's (yaw, pitch, roll) in degrees from its XMP, or None (no XMP, or no gimbal angles in it)."""
-    try:
-        with Image.open(path) as im:
-            xmp = im.info.get("xmp")
-    except (OSError, SyntaxError, ValueError):
-        return None
-    return gimbal_from_xmp(xmp) if xmp else None
 
 
 def gimbal_rotation(yaw_deg: float, pitch_deg: float, roll_deg: float) -> np.ndarray:

@@ -13,7 +13,7 @@ from PIL import Image
 
 from scenegen.camera import Intrinsics
 from train.exif import read_exif
-from train.gimbal import gimbal_pose, read_gimbal
+from train.gimbal import gimbal_pose
 
 
 class FolderCameras:
@@ -40,7 +40,7 @@ class FolderCameras:
         name = Path(path).name
         if name in self.sequence_poses:
             return self.sequence_poses[name], "cameras.json"
-        angles = read_gimbal(path)
+        angles = read_exif(path).gimbal
         return (None, "none") if angles is None else (gimbal_pose(angles), "the gimbal angles in its XMP")
 
     def __call__(self, path: str | Path) -> tuple[Intrinsics | None, str]:
