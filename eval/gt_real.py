@@ -54,6 +54,7 @@ import numpy as np
 
 from eval.geo import apply_similarity, transform_pose
 from eval.gps_alignment import gps_priors, gps_to_enu, residual_stats, sequence_gps, world_similarity
+from eval.match.envelope import percentiles
 from eval.gt_real_options import GtRealOptions, check_options
 from eval.sfm_mapping import kept_points, run_sfm
 from eval.sparse_depth import project_points, splat_sparse_depth
@@ -89,13 +90,6 @@ def _cam_from_world(image) -> np.ndarray:
     M = np.eye(4)
     M[:3, :4] = cfw.matrix()
     return M
-
-
-def _percentiles(values, q=(5, 50, 95)) -> list[float] | None:
-    """Percentiles of a 1-D array as plain floats, or None when it is empty."""
-    values = np.asarray(values, float)
-    values = values[np.isfinite(values)]
-    return [float(v) for v in np.percentile(values, q)] if values.size else None
 
 
 def pair_distance_ratios(a: np.ndarray, b: np.ndarray, min_distance: float) -> np.ndarray:
@@ -144,7 +138,7 @@ def camera_geometry(frames: list[FrameGroundTruth], points: np.ndarray) -> dict:
         near = points[np.hypot(points[:, 0] - c[0], points[:, 1] - c[1]) <= HEIGHT_RADIUS_M]
         if len(near):
             heights.append(c[2] - np.percentile(near[:, 2], 10))
-    return {"camera_pitch_deg_p5_p50_p95": _percentiles(pitch), "camera_height_m_p5_p50_p95": _percentiles(heights)}
+    return {"camera_pitch_deg_p5_p50_p95": percentiles(pitch), "camera_height_m_p5_p50_p95": percentiles(heights)}
 
 
 def _written_gps_check(frames: list[FrameGroundTruth], gps: dict, info: dict, opts: GtRealOptions) -> dict:
@@ -158,8 +152,8 @@ def _written_gps_check(frames: list[FrameGroundTruth], gps: dict, info: dict, op
     ratios = pair_distance_ratios(enu, cams, min_distance)
     horizontal = pair_distance_ratios(enu[:, :2], cams[:, :2], min_distance)
     return {"written_" + k: v for k, v in residual_stats(cams, enu).items()} | {
-        "pair_distance_ratio_p5_p50_p95": _percentiles(ratios), "pairs": len(ratios),
-        "pair_horizontal_distance_ratio_p5_p50_p95": _percentiles(horizontal), "horizontal_pairs": len(horizontal)}
+        "pair_distance_ratio_p5_p50_p95": percentiles(ratios), "pairs": len(ratios),
+        "pair_horizontal_distance_ratio_p5_p50_p95": percentiles(horizontal), "horizontal_pairs": len(horizontal)}
 
 
 def depth_summary(frames: list[FrameGroundTruth]) -> dict:
@@ -168,7 +162,7 @@ def depth_summary(frames: list[FrameGroundTruth]) -> dict:
     return {"depth_pixels_per_frame": float(np.mean([f.n_points for f in frames])) if frames else 0.0,
             "density": float(np.mean([f.mask.mean() for f in frames])) if frames else 0.0,
             "depth_median_m": float(np.median(valid)) if valid.size else None,
-            "depth_p5_p50_p95": _percentiles(valid)}
+            "depth_p5_p50_p95": percentiles(valid)}
 
 
 def ground_truth_from_model(recon, seq: Sequence, opts: GtRealOptions, reference: tuple | None = None):
