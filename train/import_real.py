@@ -21,7 +21,6 @@ from scenegen.camera import Intrinsics
 from scenegen.config import add_dataclass_arguments, resolve_config, to_json
 from scenegen.errors import UserError
 from train.colmap_intrinsics import colmap_intrinsics
-from train.config import parse_resolution
 from train.cuts import ShotChangeDetector, find_cuts, frame_number
 from train.exif import PhotoExif, read_exif
 from train.gimbal import gimbal_pose
