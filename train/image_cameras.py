@@ -12,7 +12,7 @@ import numpy as np
 from PIL import Image
 
 from scenegen.camera import Intrinsics
-from train.exif import read_exif
+from train.exif import PhotoExif, read_exif
 from train.gimbal import gimbal_pose
 
 
@@ -24,6 +24,7 @@ class FolderCameras:
         self.folder = Path(folder)
         self.fx_px, self.hfov_deg = fx_px, hfov_deg
         self.sequence_K, self.sequence_poses = None, {}
+        self._exif: dict[Path, PhotoExif] = {}    # pose() and __call__() both read it: once a file
         cameras = self.folder.parent / "cameras.json"
         if self.folder.name == "rgb" and cameras.is_file():
             try:
@@ -34,13 +35,19 @@ class FolderCameras:
             except (OSError, ValueError, KeyError, TypeError, IndexError):
                 self.sequence_K, self.sequence_poses = None, {}
 
+    def exif(self, path: str | Path) -> PhotoExif:
+        path = Path(path)
+        if path not in self._exif:
+            self._exif[path] = read_exif(path)
+        return self._exif[path]
+
     def pose(self, path: str | Path) -> tuple[np.ndarray | None, str]:
         """(4, 4) camera-to-world pose of the image (the sequence's, else its gimbal attitude at the origin) and
         where it came from; (None, "none") when neither knows it."""
         name = Path(path).name
         if name in self.sequence_poses:
             return self.sequence_poses[name], "cameras.json"
-        angles = read_exif(path).gimbal
+        angles = self.exif(path).gimbal
         return (None, "none") if angles is None else (gimbal_pose(angles), "the gimbal angles in its XMP")
 
     def __call__(self, path: str | Path) -> tuple[Intrinsics | None, str]:
@@ -53,7 +60,7 @@ class FolderCameras:
             return Intrinsics.from_fov(self.hfov_deg, width, height), "--hfov-deg"
         if self.sequence_K is not None:
             return self.sequence_K.scaled(width, height), "cameras.json"
-        fx = read_exif(path).fx_at(width)
+        fx = self.exif(path).fx_at(width)
         if fx:
             return centred(fx), "EXIF"
         return None, "unknown"
