@@ -36,6 +36,8 @@ class WorldConfig:
     woodland_fraction: list[float] = _range(0.05, 0.25)  # share of fields that are woods (arable land)
     pasture_probability: float = 0.3     # grassland, woods on a quarter to two fifths, scattered farms
     woodland_probability: float = 0.2    # mostly wooded, with grass clearings
+    parkland_probability: float = 0.0    # mown meadows in broadleaf woods: paths, avenues, lone trees, a riding ring
+    forest_probability: float = 0.0      # a continuous canopy over three quarters or more, with clearings
     copses: list[int] = _range(4, 10)                    # small clusters of trees on meadows
     single_trees: list[int] = _range(20, 60)
 
@@ -54,11 +56,13 @@ class WorldConfig:
                 if len(value) != 2 or value[0] > value[1]:
                     raise UserError(f"world setting {f.name} = {value} must be a range [low, high] with low <= high")
         for name in ("overcast_probability", "haze_probability", "rain_probability", "parked_car_probability",
-                     "pasture_probability", "woodland_probability"):
+                     "pasture_probability", "woodland_probability", "parkland_probability", "forest_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise UserError(f"world setting {name} = {getattr(self, name)} must be a probability in [0, 1]")
-        if self.pasture_probability + self.woodland_probability > 1.0:
-            raise UserError("world settings pasture_probability + woodland_probability must not exceed 1")
+        if (self.pasture_probability + self.woodland_probability + self.parkland_probability
+                + self.forest_probability) > 1.0 + 1e-9:
+            raise UserError("world settings pasture_probability + woodland_probability + parkland_probability + "
+                            "forest_probability must not exceed 1 (arable land takes what is left)")
         if self.size_m < 400.0:
             raise UserError(f"world setting size_m = {self.size_m} is too small; use at least 400 m")
         if not 0.0 < self.height_cell_m <= 2.0:

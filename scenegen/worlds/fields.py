@@ -20,10 +20,12 @@ from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 
 CROPS = ("wheat", "ploughed", "green_crop", "rapeseed", "stubble", "meadow", "grass", "hay_meadow", "maize", "orchard")
-# how often each crop is sown, per landscape: arable farmland, or grassland (pasture and woodland clearings)
+# how often each crop is sown, per landscape: arable farmland, grassland (pasture, woodland and forest clearings),
+# or a park's meadows (mown grass and long meadow, nothing ploughed)
 CROP_WEIGHTS = {"arable": np.array([3, 2, 2, 1, 2, 3, 3, 2, 1.5, 0.6], dtype=np.float64),
-                "grassland": np.array([0.4, 0.2, 0.2, 0.0, 0.3, 4, 4, 3, 0.4, 0.4], dtype=np.float64)}
-LANDSCAPES = ("arable", "pasture", "woodland")
+                "grassland": np.array([0.4, 0.2, 0.2, 0.0, 0.3, 4, 4, 3, 0.4, 0.4], dtype=np.float64),
+                "parkland": np.array([0, 0, 0, 0, 0, 3, 5, 2, 0, 0.2], dtype=np.float64)}
+LANDSCAPES = ("arable", "pasture", "woodland", "parkland", "forest")
 # (low, high) share of a field covered by its partner material, per crop
 COVERAGE = {"wheat": (0.05, 0.35), "ploughed": (0.05, 0.4), "green_crop": (0.05, 0.3), "rapeseed": (0.03, 0.2),
             "stubble": (0.1, 0.5), "meadow": (0.1, 0.5), "grass": (0.05, 0.45), "hay_meadow": (0.05, 0.35),
@@ -33,14 +35,21 @@ TRAMLINE_CROPS = ("wheat", "green_crop", "rapeseed", "stubble")
 TYRE_TRACK_CROPS = ("meadow", "grass", "hay_meadow", "stubble", "ploughed")
 
 
-def choose_landscape(rng: np.random.Generator, pasture_probability: float, woodland_probability: float) -> str:
-    """'arable', 'pasture' or 'woodland' (one draw, whatever the probabilities)."""
+def choose_landscape(rng: np.random.Generator, pasture_probability: float, woodland_probability: float,
+                     parkland_probability: float = 0.0, forest_probability: float = 0.0) -> str:
+    """One of LANDSCAPES (one draw, whatever the probabilities; arable takes what the others leave)."""
     u = rng.random()
-    return "woodland" if u < woodland_probability else "pasture" if u < woodland_probability + pasture_probability else "arable"
+    bound = 0.0
+    for name, p in (("woodland", woodland_probability), ("pasture", pasture_probability),
+                    ("parkland", parkland_probability), ("forest", forest_probability)):
+        bound += p
+        if u < bound:
+            return name
+    return "arable"
 
 
 def choose_crop(rng: np.random.Generator, landscape: str) -> str:
-    weights = CROP_WEIGHTS["arable" if landscape == "arable" else "grassland"]
+    weights = CROP_WEIGHTS[landscape if landscape in CROP_WEIGHTS else "grassland"]
     return CROPS[int(rng.choice(len(CROPS), p=weights / weights.sum()))]
 
 

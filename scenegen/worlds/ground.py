@@ -154,8 +154,32 @@ def draped_disc(terrain: Terrain, rng: np.random.Generator, centre, radius: floa
     """An irregular round patch (puddle, bare spot) lying ``lift`` above the terrain, facing up."""
     angle = np.arange(segments) * 2 * np.pi / segments
     wobble = 1.0 + 0.22 * np.sin(2 * angle + rng.uniform(0, 6)) + 0.12 * np.sin(3 * angle + rng.uniform(0, 6))
+    return draped_fan(terrain, centre, radius, wobble, np.stack([np.cos(angle), np.sin(angle)], -1), lift, tile_m, rings)
+
+
+def ellipse_offsets(radii: tuple[float, float], angle: float, segments: int = 48) -> np.ndarray:
+    """(segments, 2) offsets from its centre to an ellipse with semi-axes ``radii`` turned by ``angle``, ccw."""
+    t = np.arange(segments) * 2 * np.pi / segments
+    local = np.stack([radii[0] * np.cos(t), radii[1] * np.sin(t)], -1)
+    c, s = np.cos(angle), np.sin(angle)
+    return local @ np.array([[c, s], [-s, c]])
+
+
+def draped_ellipse(terrain: Terrain, centre, radii: tuple[float, float], angle: float, lift: float, tile_m: float,
+                   segments: int = 48, rings: int = 4) -> Part:
+    """A clean elliptical patch (a riding ring's sand, a pond of a park) draped ``lift`` above the terrain."""
+    offsets = ellipse_offsets(radii, angle, segments)
+    reach = np.linalg.norm(offsets, axis=1)
+    return draped_fan(terrain, centre, 1.0, reach, offsets / reach[:, None], lift, tile_m, rings)
+
+
+def draped_fan(terrain: Terrain, centre, radius: float, reach: np.ndarray, directions: np.ndarray, lift: float,
+               tile_m: float, rings: int = 3) -> Part:
+    """A patch from ``centre`` out to ``radius * reach`` (S,) along unit ``directions`` (S, 2, counter-clockwise),
+    in ``rings`` concentric rings of vertices that follow the terrain ``lift`` above it, facing up; planar UVs."""
+    segments = len(directions)
     r = np.linspace(0.0, 1.0, rings + 1)[1:]
-    ring_xy = centre + (radius * r[:, None, None] * wobble[None, :, None]) * np.stack([np.cos(angle), np.sin(angle)], -1)
+    ring_xy = centre + (radius * r[:, None, None] * np.asarray(reach)[None, :, None]) * directions
     xy = np.concatenate([np.asarray(centre, dtype=np.float64)[None], ring_xy.reshape(-1, 2)])
     z = terrain.height_at(xy) + lift
     fan = [[0, 1 + i, 1 + (i + 1) % segments] for i in range(segments)]

@@ -1,5 +1,8 @@
 """The rural world: rolling hills, patchwork fields with their crops, hedgerows, tree lines and walls, woods,
-farmsteads, a road with a power line, worn farm tracks, a footpath, ponds and the land to the horizon."""
+farmsteads, a road with a power line, worn farm tracks, a footpath, ponds and the land to the horizon.
+
+The seed draws the landscape (WorldConfig's probabilities): arable farmland, pasture, woodland, parkland (the
+park's paths, rings and lone trees from scenegen.worlds.parkland) or forest."""
 
 from __future__ import annotations
 
@@ -19,12 +22,14 @@ from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.infrastructure import power_line
 from scenegen.worlds.layout import jittered_grid, outside, partition, snap
 from scenegen.worlds.materials import MaterialLibrary
+from scenegen.worlds.parkland import add_parkland
 from scenegen.worlds.poi import Candidate, choose_poi
 from scenegen.worlds.props import CAR, boxy_vehicle, dashes, draped_strip, farm_machine, round_bales, straight_strips
 from scenegen.worlds.seeding import child_rngs
 from scenegen.worlds.terrain import Terrain, carve_pond, make_terrain
 from scenegen.worlds.vegetation import add_trees
-from scenegen.worlds.woods import EDGE_KINDS, EDGE_WEIGHTS, INTERIOR_DETAIL, copse, field_edge, join, trees as tree_group, woodlot
+from scenegen.worlds.woods import (EDGE_KINDS, EDGE_WEIGHTS, INTERIOR_DETAIL, PARK_EDGE_WEIGHTS, PARK_WOODLOT_STYLES,
+                                   WOODLOT_STYLES, copse, field_edge, join, trees as tree_group, woodlot)
 from scenegen.worlds.world import finish_world
 
 ROAD_WIDTH_M = 6.0
@@ -33,10 +38,12 @@ PATH_WIDTH_M = 1.8
 ROAD_LIFT_M = 0.08
 TRACK_LIFT_M = 0.06
 POI_REACH_M = 100.0
-LOD_DISTANCE_M = 220.0
-RELIEF_RADIUS_M = 50.0          # grass relief this close to the point of interest          # trees farther than this from the point of interest get fewer leaf clusters
+LOD_DISTANCE_M = 220.0         # trees farther than this from the point of interest get fewer leaf clusters
+PARK_FIELD_SCALE = 1.8         # a park's meadows are larger than fields
+RELIEF_RADIUS_M = 50.0          # grass relief this close to the point of interest
 GRASSLAND = ("meadow", "grass", "hay_meadow")
-WOODLAND_SHARE = {"pasture": (0.25, 0.4), "woodland": (0.45, 0.65)}     # arable: WorldConfig.woodland_fraction
+# share of the fields that are woods, per landscape (arable: WorldConfig.woodland_fraction)
+WOODLAND_SHARE = {"pasture": (0.25, 0.4), "woodland": (0.45, 0.65), "parkland": (0.4, 0.6), "forest": (0.75, 0.9)}
 # blend weights across a farm track, right edge to left edge: grass on the verges and on the middle strip
 TRACK_PROFILE = np.array([1.0, 0.55, 0.1, 0.0, 0.75, 0.0, 0.1, 0.55, 1.0])
 PATH_PROFILE = np.array([1.0, 0.35, 0.0, 0.0, 0.35, 1.0])
@@ -59,7 +66,7 @@ def road_path(rng: np.random.Generator, half: float) -> np.ndarray:
 
 def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     r = child_rngs(rng, ("environment", "materials", "terrain", "road", "farms", "ponds", "fields", "lines",
-                         "woods", "trees", "props", "poi", "ground", "power", "horizon", "paths"))
+                         "woods", "trees", "props", "poi", "ground", "power", "horizon", "paths", "park"))
     sun, sky, weather = draw_environment(r["environment"], cfg)
     lib = MaterialLibrary(r["materials"], weather)
     half = cfg.size_m / 2.0
@@ -94,8 +101,12 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         asm.add("water", water, flat_surface(outline, level, lib.get(water).tile_m))
         candidates.append(Candidate("landmark", tuple(centre), "pond"))
 
-    # ---- fields: a rectangle partition on the grid lines; farm tracks on the longest splits
-    pieces, splits = partition(r["fields"], (-half, -half, half, half), cfg.field_size_m, -half, spacing)
+    # ---- fields: a rectangle partition on the grid lines (a park's meadows larger); farm tracks on the longest splits
+    landscape = choose_landscape(r["woods"], cfg.pasture_probability, cfg.woodland_probability,
+                                 cfg.parkland_probability, cfg.forest_probability)
+    park = landscape == "parkland"
+    field_size = [PARK_FIELD_SCALE * v for v in cfg.field_size_m] if park else cfg.field_size_m
+    pieces, splits = partition(r["fields"], (-half, -half, half, half), field_size, -half, spacing)
     splits.sort(key=lambda s: (s.depth, s.a, s.b))
     n_tracks = min(len(splits), int(r["fields"].integers(2, 5)))
     tracks = [np.array([s.a, s.b]) for s in splits[:n_tracks]]
@@ -113,7 +124,6 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     for yard in yards:
         ybx0, yby0, ybx1, yby1 = yard.bounds
         yard_mask |= (qx >= ybx0) & (qx < ybx1) & (qy >= yby0) & (qy < yby1)
-    landscape = choose_landscape(r["woods"], cfg.pasture_probability, cfg.woodland_probability)
     woodland_share = float(r["woods"].uniform(*WOODLAND_SHARE.get(landscape, cfg.woodland_fraction)))
     free = [i for i, p in enumerate(pieces) if not any(box(*p).intersects(y) for y in yards)]
     n_woods = min(len(free), max(1, int(round(woodland_share * len(pieces)))))
@@ -129,7 +139,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
             piece = terrain.piece(mask, lib.get(floor).tile_m)
             piece = piece.with_weights(variation.weights(r["fields"], piece.vertices[:, :2], 0.4))
             asm.add("ground", floor, piece, name=f"field_{i:03d}")
-            trees.append(woodlot(r["woods"], rect))
+            trees.append(woodlot(r["woods"], rect, PARK_WOODLOT_STYLES if park else WOODLOT_STYLES))
             centre = ((x0 + x1) / 2, (y0 + y1) / 2)
             candidates.append(Candidate("tree_group", centre, "woodlot"))
             continue
@@ -160,6 +170,11 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         asm.add("path", gravel, worn_strip(terrain, r["paths"], path, PATH_WIDTH_M, TRACK_LIFT_M, lib.get(gravel).tile_m,
                                            PATH_PROFILE, ragged_m=0.2))
         blocked.append(LineString(path).buffer(2.0))
+    if park:
+        features = add_parkland(asm, lib, r["park"], terrain, [pieces[i] for i in grass_fields], blocked)
+        blocked += features.blocked
+        trees += features.trees
+        candidates += features.candidates
     blocked_all = shapely.unary_union(blocked)
     shapely.prepare(blocked_all)
 
@@ -176,7 +191,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     # ---- field boundaries: hedgerows, tree lines, fences, walls
     rl = r["lines"]
     for s in other_splits:
-        kind = EDGE_KINDS[int(rl.choice(len(EDGE_KINDS), p=EDGE_WEIGHTS))]
+        kind = EDGE_KINDS[int(rl.choice(len(EDGE_KINDS), p=PARK_EDGE_WEIGHTS if park else EDGE_WEIGHTS))]
         line = LineString([s.a, s.b]).difference(blocked_all)
         for piece in getattr(line, "geoms", [line]):
             if piece.is_empty or piece.length < 12.0 or piece.geom_type != "LineString":

@@ -26,6 +26,9 @@ INTERIOR_DEPTH_M = 8.0
 BROADLEAF = ("oak", "beech", "maple", "birch")
 EDGE_KINDS = ("hedge", "tree_line", "fence", "wire_fence", "stone_wall", "none")
 EDGE_WEIGHTS = np.array([0.32, 0.22, 0.12, 0.12, 0.07, 0.15])
+WOODLOT_STYLES = (0.55, 0.2, 0.25)          # broadleaf, conifer plantation, mixed
+PARK_WOODLOT_STYLES = (0.85, 0.0, 0.15)     # a park's woods: deciduous, never planted in rows
+PARK_EDGE_WEIGHTS = np.array([0.1, 0.3, 0.1, 0.05, 0.0, 0.45])   # a park's meadows: open, or lined by trees
 
 
 def no_trees() -> Trees:
@@ -43,11 +46,11 @@ def join(groups: list[Trees]) -> Trees:
     return tuple(np.concatenate([g[k] for g in groups]) for k in range(4))
 
 
-def woodlot(rng: np.random.Generator, rect) -> Trees:
-    """A stand filling a rectangle: broadleaf (mixed species), a conifer plantation (in rows) or mixed,
-    with bushes and young trees along its edge."""
+def woodlot(rng: np.random.Generator, rect, style_weights=WOODLOT_STYLES) -> Trees:
+    """A stand filling a rectangle: broadleaf (mixed species), a conifer plantation (in rows) or mixed (as
+    often as ``style_weights`` says), with bushes and young trees along its edge."""
     x0, y0, x1, y1 = rect
-    style = rng.choice(["broadleaf", "plantation", "mixed"], p=[0.55, 0.2, 0.25])
+    style = rng.choice(["broadleaf", "plantation", "mixed"], p=list(style_weights))
     if style == "plantation":
         spacing = rng.uniform(5.0, 6.5)
         pts = jittered_grid(rng, rect, spacing, jitter=0.12)
