@@ -41,6 +41,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--shares", nargs="+", type=float, default=None, metavar="N",
                         help="with --mixture: the share of the worlds each REAL folder gets, in their order "
                              "(default: equal)")
+    parser.add_argument("--landscapes", nargs="+", default=None, metavar="NAME=SHARE",
+                        help="the share of the rural worlds each landscape gets (woodland, pasture, parkland, forest; "
+                             "arable takes the rest), e.g. parkland=0.45 forest=0.15 for parkland surveys")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -107,10 +110,10 @@ def table(doc: dict) -> str:
 
 def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
                worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False,
-               mixture: bool = False, shares: list[float] | None = None) -> dict:
+               mixture: bool = False, shares: list[float] | None = None, landscapes: list[str] | None = None) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
-    from eval.match.write_plan import matched_plan, mixture_plan, write_plan
+    from eval.match.write_plan import matched_plan, mixture_plan, parse_landscapes, with_landscapes, write_plan
     from scenegen.config import load_toml
     from scenegen.dataset.plan import parse_plan
 
@@ -126,6 +129,7 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
                         + " ".join(f"{v:g}" for v in shares))
     if mixture and camera_only:
         raise UserError("--mixture flies each target's own envelope and --camera-only keeps the base's: choose one")
+    landscape_mix = parse_landscapes(landscapes) if landscapes else None
     base_raw = load_toml(base) if base else None
     if base_raw is not None:
         parse_plan(base_raw, f"plan {base}")            # a broken base is refused before any work
@@ -141,6 +145,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness, shares)
     else:
         plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
+    if landscape_mix:
+        plan = with_landscapes(plan, landscape_mix)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
     header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
               *import_commands(real),
@@ -148,7 +154,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
               + (f" --base {base}" if base else "") + (f" --resolution {resolution}" if resolution else "")
               + (" --camera-only" if camera_only else "") + (" --match-brightness" if match_brightness else "")
               + (" --mixture" if mixture else "")
-              + (" --shares " + " ".join(f"{v:g}" for v in shares) if shares else ""),
+              + (" --shares " + " ".join(f"{v:g}" for v in shares) if shares else "")
+              + (" --landscapes " + " ".join(landscapes) if landscapes else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
@@ -184,7 +191,7 @@ def run(args) -> int:
         raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
     doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds,
                      camera_only=args.camera_only, match_brightness=args.match_brightness, mixture=args.mixture,
-                     shares=args.shares)
+                     shares=args.shares, landscapes=args.landscapes)
     print(table(doc))
     for label, pair in doc.get("targets", {}).items():
         print(f"\n{label} (its share of the worlds):\n" + table(pair))

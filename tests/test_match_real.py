@@ -10,7 +10,7 @@ import pytest
 
 from eval.cli_match import import_commands, match_real, target_labels
 from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
-from eval.match.write_plan import matched_plan, mixture_plan, shared_out, training_size
+from eval.match.write_plan import matched_plan, mixture_plan, parse_landscapes, shared_out, training_size, with_landscapes
 from scenegen.camera import look_at
 from scenegen.config import load_toml
 from scenegen.dataset.plan import parse_plan
@@ -114,6 +114,22 @@ def test_a_mixture_flies_each_target_in_its_share_of_the_worlds():
     assert sum(t.variant == "dusk" for t in plan_tasks(parse_plan(doc, "the mixture plan"))) == 4
     with pytest.raises(UserError, match="one positive number per target"):
         mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base, shares=[1])
+
+
+def test_landscapes_become_the_plans_world_probabilities():
+    mix = parse_landscapes(["parkland=0.45", "forest=0.15"])
+    assert mix == {"woodland_probability": 0.0, "pasture_probability": 0.0, "parkland_probability": 0.45,
+                   "forest_probability": 0.15}
+    base = {"seeds": [0, 3], "frames": 4, "groups": [{"scene": "rural", "trajectory": "forward", "count": 2}],
+            "world": {"sun_elevation_deg": [30.0, 50.0], "woodland_probability": 0.3}}
+    plan = with_landscapes(matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, base), mix)
+    assert plan["world"] == {"sun_elevation_deg": [30.0, 50.0], **mix}        # the base's other keys stay
+    parsed = parse_plan(plan, "the written plan")
+    assert {t.world["parkland_probability"] for t in plan_tasks(parsed)} == {0.45}
+    for bad, fragment in ((["meadow=0.5"], "NAME one of"), (["parkland"], "NAME=SHARE"), (["forest=1.5"], "between"),
+                          (["forest=x"], "between"), (["parkland=0.7", "forest=0.4"], "more than 1")):
+        with pytest.raises(UserError, match=fragment):
+            parse_landscapes(bad)
 
 
 def test_bad_inputs_are_one_sentence(tmp_path):

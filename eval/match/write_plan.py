@@ -173,6 +173,34 @@ def mixture_plan(targets: list[tuple[str, dict]], pooled: dict, base: dict | Non
     return plan
 
 
+def parse_landscapes(items: list[str]) -> dict[str, float]:
+    """``NAME=SHARE`` items (--landscapes parkland=0.45 forest=0.15 ...) as the [world] probabilities of the rural
+    landscapes; arable farmland takes what they leave."""
+    from scenegen.worlds.fields import LANDSCAPES
+
+    drawn = [name for name in LANDSCAPES if name != "arable"]
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            share = float(value) if sep else float("nan")
+        except ValueError:
+            share = float("nan")
+        if name not in drawn or not 0.0 <= share <= 1.0:
+            raise UserError(f"--landscapes {item!r}: give NAME=SHARE with NAME one of {', '.join(drawn)} and SHARE "
+                            f"between 0 and 1 (arable land takes what the others leave)")
+        out[name] = share
+    if sum(out.values()) > 1.0 + 1e-9:
+        raise UserError(f"--landscapes: the shares add up to {sum(out.values()):g}, more than 1")
+    return {f"{name}_probability": out.get(name, 0.0) for name in drawn}
+
+
+def with_landscapes(plan: dict, probabilities: dict[str, float]) -> dict:
+    """The plan with its [world] table drawing the rural landscapes at these probabilities (every landscape named,
+    so that none keeps the generator's default share)."""
+    return {**plan, "world": {**plan.get("world", {}), **probabilities}}
+
+
 def write_plan(path: str | Path, plan: dict, header: list[str]) -> Path:
     """The plan as TOML (tomli-w) under a header of comment lines, written atomically."""
     import tomli_w
