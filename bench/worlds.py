@@ -7,6 +7,7 @@ as 5th / 50th / 95th percentiles and the share of pixels beyond 100 m (the defau
 to the same figures of a real sequence's ground truth (``--real``, e.g. the lewis photos' SfM depth).
 
     .venv/bin/python bench/worlds.py --seeds 8
+    .venv/bin/python bench/worlds.py --seeds 8 --landscapes      # also a row per rural landscape, drawn every time
     .venv/bin/python bench/worlds.py --seeds 0 --depths --real data/dev/real/lewis
 """
 
@@ -25,19 +26,34 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from scenegen.textures import bake_texture  # noqa: E402
 from scenegen.worlds import build_world  # noqa: E402
+from scenegen.worlds.config import WorldConfig  # noqa: E402
 
 KINDS = ("rural", "urban")
 
 
-def bench_generation(seeds: int) -> None:
+def only(landscape: str) -> WorldConfig:
+    """Settings under which every rural world draws this landscape."""
+    shares = {"woodland_probability": 0.0, "pasture_probability": 0.0, "parkland_probability": 0.0,
+              "forest_probability": 0.0}
+    if landscape != "arable":
+        shares[f"{landscape}_probability"] = 1.0
+    return WorldConfig(**shares)
+
+
+def bench_generation(seeds: int, landscapes: bool = False) -> None:
+    rows = [(kind, kind, WorldConfig()) for kind in KINDS]
+    if landscapes:
+        from scenegen.worlds.fields import LANDSCAPES
+
+        rows += [(f"rural/{name}", "rural", only(name)) for name in LANDSCAPES]
     print(f"load average before: {os.getloadavg()[0]:.1f}")
-    print(f"{'kind':6} {'s/world (median)':>17} {'max s':>7} {'triangles (median)':>19} {'max':>9} {'objects':>8} "
+    print(f"{'kind':15} {'s/world (median)':>17} {'max s':>7} {'triangles (median)':>19} {'max':>9} {'objects':>8} "
           f"{'materials':>9} {'bake s/material':>16}")
-    for kind in KINDS:
+    for label, kind, cfg in rows:
         times, tris, objs, mats, bake = [], [], [], [], []
         for seed in range(seeds):
             t = time.perf_counter()
-            spec = build_world(kind, seed)
+            spec = build_world(kind, seed, cfg)
             times.append(time.perf_counter() - t)
             tris.append(spec.triangle_count())
             objs.append(len(spec.objects))
@@ -47,7 +63,7 @@ def bench_generation(seeds: int) -> None:
                 for m in spec.materials.values():
                     bake_texture(m, 256)
                 bake.append((time.perf_counter() - t) / len(spec.materials))
-        print(f"{kind:6} {np.median(times):17.2f} {max(times):7.2f} {int(np.median(tris)):19d} {max(tris):9d} "
+        print(f"{label:15} {np.median(times):17.2f} {max(times):7.2f} {int(np.median(tris)):19d} {max(tris):9d} "
               f"{int(np.median(objs)):8d} {int(np.median(mats)):9d} {bake[0]:16.3f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
@@ -89,12 +105,13 @@ def bench_depths(seeds: list[int], real: str | None) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=8, help="worlds per kind for the generation timing (0 = skip)")
+    parser.add_argument("--landscapes", action="store_true", help="also time each rural landscape on its own")
     parser.add_argument("--depths", action="store_true", help="also the depth envelopes of the flight presets")
     parser.add_argument("--depth-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--real", default=None, help="a real sequence folder with ground-truth depth to compare with")
     args = parser.parse_args()
     if args.seeds:
-        bench_generation(args.seeds)
+        bench_generation(args.seeds, args.landscapes)
     if args.depths:
         bench_depths(args.depth_seeds, args.real)
 
