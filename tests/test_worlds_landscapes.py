@@ -52,16 +52,15 @@ def _park(seed: int):
 def test_park_features_lie_on_the_meadows_clear_of_what_was_there_and_of_each_other(seed):
     terrain, objects, meadows, blocked, park = _park(seed)
     meadow_land = shapely.unary_union([box(*m) for m in meadows])
-    footprints = [g for g in park.blocked if g.area > 0]
     assert len(park.candidates) <= 3 and all(c.kind == "landmark" for c in park.candidates)
-    placed = [g for g in park.blocked[-len(park.candidates):]] if park.candidates else []
+    placed = park.blocked[-len(park.candidates):] if park.candidates else []     # after the paths' clearances
     for i, spot in enumerate(placed):
         core = spot.buffer(-3.0)                         # the feature itself, without its clearance
         assert core.within(meadow_land.buffer(1e-6)), park.candidates[i]
         assert not core.intersects(blocked[0]), park.candidates[i]
         for other in placed[i + 1:]:
             assert not core.intersects(other.buffer(-3.0))
-    assert footprints
+    assert all(g.area > 0 for g in park.blocked) and park.blocked
     for obj in objects():
         if obj.category in ("path", "ground", "marking", "road"):
             lift = obj.vertices[:, 2] - terrain.height_at(obj.vertices[:, :2])

@@ -19,7 +19,7 @@ from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.ground import draped_ellipse, ellipse_offsets, wandering_path, worn_strip
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.poi import Candidate
-from scenegen.worlds.props import CAR, boxy_vehicle, draped_strip, fence, straight_strips
+from scenegen.worlds.props import add_cars, draped_strip, fence, straight_strips
 from scenegen.worlds.shapes import polyline_frames
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.woods import Trees, trees
@@ -172,12 +172,7 @@ def _car_park(asm, lib, rng, terrain, meadows, taken) -> Polygon | None:
                                               _local(centre, angle, np.concatenate(b)), LINE_WIDTH_M, LIFT_M + 0.01,
                                               lib.get(paint).tile_m))
     xy, yaw = _local(centre, angle, np.concatenate(cars)), np.concatenate(yaws) + rng.normal(0, 0.03, sum(map(len, yaws)))
-    paints, glass = lib.car_paints(), lib.pick("car_glass", rng, 1)
-    colour = rng.integers(0, len(paints), len(xy))
-    for c in np.unique(colour):
-        body, cabin = boxy_vehicle(terrain, xy[colour == c], yaw[colour == c], CAR, lib.get(paints[c]).tile_m)
-        asm.add("car", paints[c], body)
-        asm.add("car", glass, cabin)
+    add_cars(asm, lib, rng, terrain, xy, yaw)
     return Polygon(_local(centre, angle, [[-length / 2, -depth / 2], [length / 2, -depth / 2], [length / 2, depth / 2],
                                           [-length / 2, depth / 2]]))
 

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from scenegen.worlds.shapes import Part, beams, boxes, concat_parts, grid_surface, polyline_frames, prisms, tubes
 from scenegen.worlds.terrain import Terrain
+
+if TYPE_CHECKING:
+    from scenegen.worlds.assembly import Assembler
+    from scenegen.worlds.materials import MaterialLibrary
 
 
 def draped_strip(terrain: Terrain, path: np.ndarray, width: float, lift: float, tile_m: float,
@@ -153,3 +159,21 @@ def street_lights(terrain: Terrain, xy: np.ndarray, arm_dir: np.ndarray, height:
     yaw = np.arctan2(arm_dir[:, 1], arm_dir[:, 0])
     lamp = boxes(np.c_[xy + 1.9 * arm_dir, g + height - 0.35], np.tile([0.7, 0.32, 0.22], (n, 1)), yaw, tile_m)
     return concat_parts([pole, arm, lamp])
+
+
+def add_cars(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, xy: np.ndarray,
+             yaw: np.ndarray, van_share: float = 0.0) -> None:
+    """Boxy cars (and ``van_share`` of vans) at xy (N, 2) facing yaw (N,), in the library's car colours, one object
+    per colour and body. Without vans nothing is drawn for them (the draws of the other parts stay as they were)."""
+    paints = lib.car_paints()
+    glass = lib.pick("car_glass", rng, 1)
+    colour = rng.integers(0, len(paints), len(xy))
+    van = rng.random(len(xy)) < van_share if van_share > 0 else np.zeros(len(xy), dtype=bool)
+    for c, name in enumerate(paints):
+        for is_van, dims in ((False, CAR), (True, VAN)):
+            sel = (colour == c) & (van == is_van)
+            if not sel.any():
+                continue
+            body, cabin = boxy_vehicle(terrain, xy[sel], yaw[sel], dims, lib.get(name).tile_m)
+            asm.add("car", name, body)
+            asm.add("car", glass, cabin)

@@ -17,7 +17,7 @@ from scenegen.worlds.ground import GroundVariation, worn_strip
 from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.layout import jittered_grid, snap
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.props import CAR, VAN, boxy_vehicle, dashes, straight_strips, street_lights
+from scenegen.worlds.props import add_cars, dashes, straight_strips, street_lights
 from scenegen.worlds.poi import Candidate, choose_poi
 from scenegen.worlds.seeding import child_rngs
 from scenegen.worlds.street_furniture import kerbs, park_furniture, square_furniture, street_furniture
@@ -239,7 +239,8 @@ def build_urban(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     if dash_a:
         asm.add("marking", paint, straight_strips(terrain, np.concatenate(dash_a), np.concatenate(dash_b), 0.15,
                                                   MARK_LIFT_M, paint_tile, step=4.0))
-    _cars(asm, lib, rc, terrain, np.concatenate(park_xy + drive_xy), np.concatenate(park_yaw + drive_yaw))
+    add_cars(asm, lib, rc, terrain, np.concatenate(park_xy + drive_xy), np.concatenate(park_yaw + drive_yaw),
+             van_share=0.15)
     metal = lib.pick("metal", rl, 1)
     asm.add("street_light", metal, street_lights(terrain, np.concatenate(light_xy), np.concatenate(light_dir),
                                                  float(rl.uniform(7.0, 9.0)), lib.get(metal).tile_m))
@@ -310,22 +311,6 @@ def _tower_lots(rng: np.random.Generator, inner) -> list[tuple[Polygon, str, str
             poly = footprint(shape, bw, bh, rng)
             lots.append((to_world(poly, ((cx0 + cx1) / 2, (cy0 + cy1) / 2), 0.0), shape, "tower"))
     return lots
-
-
-def _cars(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, xy: np.ndarray, yaw: np.ndarray) -> None:
-    """Boxy cars and vans in a handful of colours."""
-    paints = lib.car_paints()
-    glass = lib.pick("car_glass", rng, 1)
-    colour = rng.integers(0, len(paints), len(xy))
-    van = rng.random(len(xy)) < 0.15
-    for c, name in enumerate(paints):
-        for is_van, dims in ((False, CAR), (True, VAN)):
-            sel = (colour == c) & (van == is_van)
-            if not sel.any():
-                continue
-            body, cabin = boxy_vehicle(terrain, xy[sel], yaw[sel], dims, lib.get(name).tile_m)
-            asm.add("car", name, body)
-            asm.add("car", glass, cabin)
 
 
 def _distance_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
