@@ -1,13 +1,15 @@
 """The rural landscapes a seed can draw: today's draw unchanged while parkland and forest are off, parkland's paths,
-riding ring, pitch, car park and lone trees where they belong, forest covering most of the land."""
+riding ring, pitch, car park and lone trees where they belong, forest covering most of the land; the survey
+landscapes' few farms, orbits over the land and closed canopies."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import shapely
+import trimesh
 from scipy.spatial import cKDTree
-from shapely.geometry import MultiPoint, box
+from shapely.geometry import LineString, MultiPoint, box
 
 from scenegen.errors import UserError
 from scenegen.spec import Weather
@@ -17,7 +19,10 @@ from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.fields import LANDSCAPES, choose_landscape
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.parkland import LIFT_M, add_parkland
+from scenegen.worlds.rural import _yards, road_path
 from scenegen.worlds.terrain import make_terrain
+from scenegen.worlds.vegetation import add_trees
+from scenegen.worlds.woods import woodlot
 
 PARK = WorldConfig(parkland_probability=1.0, woodland_probability=0.0, pasture_probability=0.0)
 FOREST = WorldConfig(forest_probability=1.0, woodland_probability=0.0, pasture_probability=0.0)
@@ -98,3 +103,36 @@ def test_a_forest_world_is_mostly_wood():
     fields = [o for o in spec.objects if o.name.startswith("field_")]
     wooded = [o for o in fields if o.material.startswith("forest_floor")]
     assert len(wooded) >= 0.7 * len(fields)
+
+
+def test_survey_landscapes_keep_at_most_one_farm_and_orbit_the_land():
+    cfg = WorldConfig(farmsteads=[2, 3])
+    terrain = make_terrain(np.random.default_rng(0), 600.0, 2.5, 10.0)
+    road = LineString(road_path(np.random.default_rng(1), 300.0))
+    counts = [len(_yards(np.random.default_rng(s), cfg, road, 300.0, terrain, survey=True)) for s in range(12)]
+    assert max(counts) == 1 and min(counts) == 0          # one farm now and then, never a hamlet of them
+    assert min(len(_yards(np.random.default_rng(s), cfg, road, 300.0, terrain)) for s in range(12)) >= 2
+    kinds = [build_world("rural", seed, cfg).poi_kind for seed in range(4) for cfg in (PARK, FOREST)]
+    assert sum(k in ("farmstead", "building") for k in kinds) <= 1, kinds
+
+
+def _canopy_cover(seed: int, closed: bool) -> float:
+    """The share of 1 m cells inside a broadleaf wood (10 m from its edges) under a crown, seen from above."""
+    rng = np.random.default_rng(seed)
+    terrain = make_terrain(rng, 400.0, 2.5, 0.0)
+    asm, lib = Assembler(), MaterialLibrary(rng, Weather())
+    xy, kinds, age, detail = woodlot(rng, (0.0, 0.0, 70.0, 70.0), (1.0, 0.0, 0.0), closed=closed)
+    add_trees(asm, lib, rng, terrain, xy, list(kinds), age, detail)
+    crowns = trimesh.util.concatenate([trimesh.Trimesh(o.vertices, o.faces, process=False) for o in asm.objects()
+                                       if o.category == "tree" and not o.name.endswith("_trunks")])
+    points, _ = trimesh.sample.sample_surface(crowns, 300_000, seed=0)
+    inner = points[np.all((points[:, :2] >= 10.0) & (points[:, :2] < 60.0), axis=1), :2]
+    cells = np.zeros((50, 50), dtype=bool)
+    cells[tuple(np.floor(inner - 10.0).astype(int).T)] = True
+    return float(cells.mean())
+
+
+def test_a_closed_wood_is_one_canopy_from_above():
+    covers = [(_canopy_cover(seed, False), _canopy_cover(seed, True)) for seed in range(3)]
+    assert all(closed > open_ for open_, closed in covers), covers
+    assert min(closed for _, closed in covers) >= 0.8, covers

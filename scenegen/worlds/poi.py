@@ -10,6 +10,9 @@ import numpy as np
 POI_KINDS = ("farmstead", "building", "landmark", "tree_group", "crossing", "point")
 # how often each kind is chosen, where the world offers it: objects first, a bare crossing seldom
 KIND_WEIGHTS = {"farmstead": 3.0, "building": 2.0, "landmark": 2.0, "tree_group": 2.0, "crossing": 0.5, "point": 0.5}
+# the land itself, where surveys fly parkland and forest: woods, meadows and park features before any farm
+SURVEY_KIND_WEIGHTS = {"farmstead": 0.3, "building": 0.3, "landmark": 2.0, "tree_group": 3.0, "crossing": 0.5,
+                       "point": 2.5}
 
 
 @dataclass(frozen=True)
@@ -23,14 +26,15 @@ class Candidate:
             raise ValueError(f"unknown point of interest kind {self.kind!r}; expected one of {POI_KINDS}")
 
 
-def choose_poi(rng: np.random.Generator, candidates: list[Candidate], reach_m: float, fallback_xy) -> Candidate:
-    """One candidate within reach_m of the world's centre (each axis): a kind drawn by KIND_WEIGHTS among
+def choose_poi(rng: np.random.Generator, candidates: list[Candidate], reach_m: float, fallback_xy,
+               kind_weights: dict[str, float] = KIND_WEIGHTS) -> Candidate:
+    """One candidate within reach_m of the world's centre (each axis): a kind drawn by ``kind_weights`` among
     the kinds present, then any object of that kind; the fallback point when there is none."""
     near = [c for c in candidates if abs(c.xy[0]) <= reach_m and abs(c.xy[1]) <= reach_m]
     if not near:
         return Candidate("point", tuple(map(float, fallback_xy)))
     kinds = sorted({c.kind for c in near})
-    weights = np.array([KIND_WEIGHTS[k] for k in kinds])
+    weights = np.array([kind_weights[k] for k in kinds])
     kind = kinds[int(rng.choice(len(kinds), p=weights / weights.sum()))]
     of_kind = [c for c in near if c.kind == kind]
     return of_kind[int(rng.integers(len(of_kind)))]

@@ -23,13 +23,14 @@ from scenegen.worlds.infrastructure import power_line
 from scenegen.worlds.layout import jittered_grid, outside, partition, snap
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.parkland import add_parkland
-from scenegen.worlds.poi import Candidate, choose_poi
+from scenegen.worlds.poi import KIND_WEIGHTS, SURVEY_KIND_WEIGHTS, Candidate, choose_poi
 from scenegen.worlds.props import CAR, boxy_vehicle, dashes, draped_strip, farm_machine, round_bales, straight_strips
 from scenegen.worlds.seeding import child_rngs
 from scenegen.worlds.terrain import Terrain, carve_pond, make_terrain
 from scenegen.worlds.vegetation import add_trees
-from scenegen.worlds.woods import (EDGE_KINDS, EDGE_WEIGHTS, INTERIOR_DETAIL, PARK_EDGE_WEIGHTS, PARK_WOODLOT_STYLES,
-                                   WOODLOT_STYLES, copse, field_edge, join, trees as tree_group, woodlot)
+from scenegen.worlds.woods import (EDGE_KINDS, EDGE_WEIGHTS, FOREST_WOODLOT_STYLES, INTERIOR_DETAIL, PARK_EDGE_WEIGHTS,
+                                   PARK_WOODLOT_STYLES, WOODLOT_STYLES, copse, field_edge, join, trees as tree_group,
+                                   woodlot)
 from scenegen.worlds.world import finish_world
 
 ROAD_WIDTH_M = 6.0
@@ -44,6 +45,11 @@ RELIEF_RADIUS_M = 50.0          # grass relief this close to the point of intere
 GRASSLAND = ("meadow", "grass", "hay_meadow")
 # share of the fields that are woods, per landscape (arable: WorldConfig.woodland_fraction)
 WOODLAND_SHARE = {"pasture": (0.25, 0.4), "woodland": (0.45, 0.65), "parkland": (0.4, 0.6), "forest": (0.75, 0.9)}
+# The land real surveys fly (lewis): at most one farm, anywhere along the road, closed canopies, and orbits that
+# circle meadows, woods and park features rather than a farmyard.
+SURVEY_LANDSCAPES = ("parkland", "forest")
+SURVEY_FARM_CHANCE = 0.5
+STYLES = {"parkland": PARK_WOODLOT_STYLES, "forest": FOREST_WOODLOT_STYLES}
 # blend weights across a farm track, right edge to left edge: grass on the verges and on the middle strip
 TRACK_PROFILE = np.array([1.0, 0.55, 0.1, 0.0, 0.75, 0.0, 0.1, 0.55, 1.0])
 PATH_PROFILE = np.array([1.0, 0.35, 0.0, 0.0, 0.35, 1.0])
@@ -77,10 +83,14 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     asm = Assembler()
     candidates: list[Candidate] = []
 
+    landscape = choose_landscape(r["woods"], cfg.pasture_probability, cfg.woodland_probability,
+                                 cfg.parkland_probability, cfg.forest_probability)
+    survey = landscape in SURVEY_LANDSCAPES
+
     # ---- road and farm yards (2-D first: the ponds must avoid them, and carve before anything is draped)
     road = road_path(r["road"], half)
     road_line = LineString(road)
-    yards = _yards(r["farms"], cfg, road_line, half, terrain)
+    yards = _yards(r["farms"], cfg, road_line, half, terrain, survey)
     plans = [plan_farmstead(r["farms"], y) for y in yards]
     blocked = [road_line.buffer(ROAD_WIDTH_M), *[y.buffer(4.0) for y in yards]]
 
@@ -102,8 +112,6 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         candidates.append(Candidate("landmark", tuple(centre), "pond"))
 
     # ---- fields: a rectangle partition on the grid lines (a park's meadows larger); farm tracks on the longest splits
-    landscape = choose_landscape(r["woods"], cfg.pasture_probability, cfg.woodland_probability,
-                                 cfg.parkland_probability, cfg.forest_probability)
     park = landscape == "parkland"
     field_size = [PARK_FIELD_SCALE * v for v in cfg.field_size_m] if park else cfg.field_size_m
     pieces, splits = partition(r["fields"], (-half, -half, half, half), field_size, -half, spacing)
@@ -139,9 +147,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
             piece = terrain.piece(mask, lib.get(floor).tile_m)
             piece = piece.with_weights(variation.weights(r["fields"], piece.vertices[:, :2], 0.4))
             asm.add("ground", floor, piece, name=f"field_{i:03d}")
-            trees.append(woodlot(r["woods"], rect, PARK_WOODLOT_STYLES if park else WOODLOT_STYLES))
-            centre = ((x0 + x1) / 2, (y0 + y1) / 2)
-            candidates.append(Candidate("tree_group", centre, "woodlot"))
+            trees.append(woodlot(r["woods"], rect, STYLES.get(landscape, WOODLOT_STYLES), closed=survey))
+            candidates.append(Candidate("tree_group", _centre(rect), "woodlot"))
             continue
         crops[i] = choose_crop(r["fields"], landscape)
         field_info[i] = add_field(asm, lib, r["fields"], terrain, variation, i, rect, mask, crops[i])
@@ -163,6 +170,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         asm.add("track", dirt, worn_strip(terrain, r["paths"], t, TRACK_WIDTH_M, TRACK_LIFT_M, lib.get(dirt).tile_m,
                                           TRACK_PROFILE))
     grass_fields = [i for i, c in crops.items() if c in GRASSLAND]
+    if survey:               # a meadow's middle is a place to orbit too
+        candidates += [Candidate("point", _centre(pieces[i]), "meadow") for i in grass_fields]
     if grass_fields and r["paths"].random() < 0.6:
         rect = pieces[grass_fields[int(r["paths"].integers(len(grass_fields)))]]
         path = wandering_path(r["paths"], rect, 3.0, bends=int(r["paths"].integers(2, 5)))
@@ -216,7 +225,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         trees.append(tree_group(landmark[None], ["oak"], [rt.uniform(1.1, 1.3)]))
         candidates.append(Candidate("landmark", tuple(landmark), "old tree"))
     # the point of interest, now that every candidate is known; trees far from it get less detail
-    poi = choose_poi(r["poi"], candidates, POI_REACH_M, r["poi"].uniform(-40.0, 40.0, 2))
+    poi = choose_poi(r["poi"], candidates, POI_REACH_M, r["poi"].uniform(-40.0, 40.0, 2),
+                     SURVEY_KIND_WEIGHTS if survey else KIND_WEIGHTS)
     tree_xy, tree_kinds, tree_age, tree_detail = join(trees)
     far = np.linalg.norm(tree_xy - np.asarray(poi.xy), axis=1) > LOD_DISTANCE_M
     tree_detail = np.where(far, np.minimum(tree_detail, INTERIOR_DETAIL), tree_detail)
@@ -253,16 +263,24 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     return finish_world("rural", asm, lib, terrain, cfg, sun, sky, weather, np.asarray(poi.xy), flight_paths, poi.kind)
 
 
-def _yards(rng: np.random.Generator, cfg: WorldConfig, road: LineString, half: float, terrain: Terrain) -> list[Polygon]:
+def _centre(rect) -> tuple[float, float]:
+    x0, y0, x1, y1 = rect
+    return (x0 + x1) / 2, (y0 + y1) / 2
+
+
+def _yards(rng: np.random.Generator, cfg: WorldConfig, road: LineString, half: float, terrain: Terrain,
+           survey: bool = False) -> list[Polygon]:
     """Rectangular farm yards beside the road, on the grid lines, inside the world; the first one near
-    the middle of the world (a farmstead to orbit)."""
+    the middle of the world (a farmstead to orbit), except in survey landscapes: there at most one, anywhere."""
     yards = []
     n = int(rng.integers(cfg.farmsteads[0], cfg.farmsteads[1] + 1))
+    if survey:
+        n = min(n, int(rng.random() < SURVEY_FARM_CHANCE))
     middle = road.project(Point(0.0, 0.0))
     for attempt in range(n * 20):
         if len(yards) >= n:
             break
-        if attempt < 10 and not yards:
+        if attempt < 10 and not yards and not survey:
             s = float(np.clip(middle + rng.uniform(-60.0, 60.0), 0.0, road.length))
         else:
             s = rng.uniform(0.1, 0.9) * road.length

@@ -28,7 +28,10 @@ EDGE_KINDS = ("hedge", "tree_line", "fence", "wire_fence", "stone_wall", "none")
 EDGE_WEIGHTS = np.array([0.32, 0.22, 0.12, 0.12, 0.07, 0.15])
 WOODLOT_STYLES = (0.55, 0.2, 0.25)          # broadleaf, conifer plantation, mixed
 PARK_WOODLOT_STYLES = (0.85, 0.0, 0.15)     # a park's woods: deciduous, never planted in rows
+FOREST_WOODLOT_STYLES = (0.75, 0.05, 0.2)   # a forest: mostly broadleaf, a plantation now and then
 PARK_EDGE_WEIGHTS = np.array([0.1, 0.3, 0.1, 0.05, 0.0, 0.45])   # a park's meadows: open, or lined by trees
+CLOSED_SPACING = 0.72            # a closed canopy's trees stand this much closer than a woodlot's (crowns touch)
+CLOSED_INTERIOR_DETAIL = 0.35    # and, inside it, only their tops are seen: fewer leaf clusters still
 
 
 def no_trees() -> Trees:
@@ -46,9 +49,10 @@ def join(groups: list[Trees]) -> Trees:
     return tuple(np.concatenate([g[k] for g in groups]) for k in range(4))
 
 
-def woodlot(rng: np.random.Generator, rect, style_weights=WOODLOT_STYLES) -> Trees:
+def woodlot(rng: np.random.Generator, rect, style_weights=WOODLOT_STYLES, closed: bool = False) -> Trees:
     """A stand filling a rectangle: broadleaf (mixed species), a conifer plantation (in rows) or mixed (as
-    often as ``style_weights`` says), with bushes and young trees along its edge."""
+    often as ``style_weights`` says), with bushes and young trees along its edge. ``closed``: old trees whose
+    crowns touch (one continuous canopy, as in the forests of real surveys) instead of a managed woodlot's."""
     x0, y0, x1, y1 = rect
     style = rng.choice(["broadleaf", "plantation", "mixed"], p=list(style_weights))
     if style == "plantation":
@@ -57,16 +61,16 @@ def woodlot(rng: np.random.Generator, rect, style_weights=WOODLOT_STYLES) -> Tre
         species = np.where(rng.random(len(pts)) < 0.7, "conifer", "pine")
         age = np.full(len(pts), rng.uniform(0.45, 0.95)) * rng.uniform(0.9, 1.1, len(pts))
     else:
-        spacing = rng.uniform(7.0, 9.5)
+        spacing = rng.uniform(7.0, 9.5) * (CLOSED_SPACING if closed else 1.0)
         pts = jittered_grid(rng, rect, spacing, jitter=0.45)
         pool = BROADLEAF if style == "broadleaf" else BROADLEAF + ("conifer", "pine")
         weights = rng.dirichlet(np.ones(len(pool)) * 0.8)
         species = rng.choice(pool, len(pts), p=weights)
-        age = rng.uniform(0.6, 1.1, len(pts))
-    keep = rng.random(len(pts)) < 0.93
+        age = rng.uniform(0.75, 1.15, len(pts)) if closed else rng.uniform(0.6, 1.1, len(pts))
+    keep = rng.random(len(pts)) < (0.98 if closed else 0.93)
     pts, species, age = pts[keep], species[keep], age[keep]
     depth = np.minimum(np.minimum(pts[:, 0] - x0, x1 - pts[:, 0]), np.minimum(pts[:, 1] - y0, y1 - pts[:, 1]))
-    detail = np.where(depth > INTERIOR_DEPTH_M, INTERIOR_DETAIL, 1.0)
+    detail = np.where(depth > INTERIOR_DEPTH_M, CLOSED_INTERIOR_DETAIL if closed else INTERIOR_DETAIL, 1.0)
     # the edge: bushes and young trees a couple of metres inside the boundary
     ring = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], dtype=np.float64)
     edge, inward, _ = polyline_frames(ring, rng.uniform(4.0, 7.0))
