@@ -10,9 +10,9 @@ import numpy as np
 POI_KINDS = ("farmstead", "building", "landmark", "tree_group", "crossing", "point")
 # how often each kind is chosen, where the world offers it: objects first, a bare crossing seldom
 KIND_WEIGHTS = {"farmstead": 3.0, "building": 2.0, "landmark": 2.0, "tree_group": 2.0, "crossing": 0.5, "point": 0.5}
-# the land itself, where surveys fly parkland and forest: woods, meadows and park features before any farm
-SURVEY_KIND_WEIGHTS = {"farmstead": 0.3, "building": 0.3, "landmark": 2.0, "tree_group": 3.0, "crossing": 0.5,
-                       "point": 2.5}
+# the land itself, where surveys fly parkland and forest: a meadow (woods at its edges), woods, park features, seldom a farm
+SURVEY_KIND_WEIGHTS = {"farmstead": 0.3, "building": 0.3, "landmark": 2.0, "tree_group": 2.0, "crossing": 0.5,
+                       "point": 3.0}
 
 
 @dataclass(frozen=True)
