@@ -32,6 +32,8 @@ FOREST_WOODLOT_STYLES = (0.75, 0.05, 0.2)   # a forest: mostly broadleaf, a plan
 PARK_EDGE_WEIGHTS = np.array([0.1, 0.3, 0.1, 0.05, 0.0, 0.45])   # a park's meadows: open, or lined by trees
 CLOSED_SPACING = 0.72            # a closed canopy's trees stand this much closer than a woodlot's (crowns touch)
 CLOSED_INTERIOR_DETAIL = 0.35    # and, inside it, only their tops are seen: fewer leaf clusters still
+CLOSED_AGE = (0.75, 1.15)        # old trees (a woodlot's: 0.6-1.1)
+CLOSED_KEPT = 0.98               # few gaps (a woodlot keeps 93 % of its grid)
 
 
 def no_trees() -> Trees:
@@ -66,8 +68,8 @@ def woodlot(rng: np.random.Generator, rect, style_weights=WOODLOT_STYLES, closed
         pool = BROADLEAF if style == "broadleaf" else BROADLEAF + ("conifer", "pine")
         weights = rng.dirichlet(np.ones(len(pool)) * 0.8)
         species = rng.choice(pool, len(pts), p=weights)
-        age = rng.uniform(0.75, 1.15, len(pts)) if closed else rng.uniform(0.6, 1.1, len(pts))
-    keep = rng.random(len(pts)) < (0.98 if closed else 0.93)
+        age = rng.uniform(*(CLOSED_AGE if closed else (0.6, 1.1)), len(pts))
+    keep = rng.random(len(pts)) < (CLOSED_KEPT if closed else 0.93)
     pts, species, age = pts[keep], species[keep], age[keep]
     depth = np.minimum(np.minimum(pts[:, 0] - x0, x1 - pts[:, 0]), np.minimum(pts[:, 1] - y0, y1 - pts[:, 1]))
     detail = np.where(depth > INTERIOR_DEPTH_M, CLOSED_INTERIOR_DETAIL if closed else INTERIOR_DETAIL, 1.0)
