@@ -29,6 +29,7 @@ from eval.report.qualitative import qualitative_section
 from eval.report.realism_block import realism_section
 from eval.report.sgbm_section import sgbm_section
 from render.sequence import Sequence, read_sequence
+from scenegen.lifetime import die_with_parent
 
 
 def flag_text(key: str, value) -> str:
@@ -45,11 +46,20 @@ def run_training(cfg) -> Path:
     return run / "best.pt" if (run / "best.pt").is_file() else run / "last.pt"
 
 
-def torch_threads(n: int) -> None:
-    """Pool-worker initialiser: torch on n threads (workers share the cores instead of oversubscribing them)."""
+def training_worker(threads: int, parent_pid: int) -> None:
+    """Pool-worker initialiser: die with the report (a killed report leaves no training behind), torch on
+    `threads` threads (workers share the cores instead of oversubscribing them)."""
     import torch
 
-    torch.set_num_threads(n)
+    die_with_parent(parent_pid)
+    torch.set_num_threads(threads)
+
+
+def training_pool(processes: int, threads: int) -> ProcessPoolExecutor:
+    """`processes` fresh processes (spawned: no torch state forked) that train runs on `threads` threads each
+    and die with this process."""
+    return ProcessPoolExecutor(processes, mp_context=get_context("spawn"), initializer=training_worker,
+                               initargs=(threads, os.getpid()))
 
 
 class PlanRunner:
@@ -203,8 +213,7 @@ class PlanRunner:
                         jobs[key] = job
                 if jobs:
                     threads = max(1, (os.cpu_count() or 1) // workers)
-                    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=get_context("spawn"),
-                                             initializer=torch_threads, initargs=(threads,)) as pool:
+                    with training_pool(min(workers, len(jobs)), threads) as pool:
                         futures = {key: pool.submit(run_training, cfg) for key, cfg in jobs.items()}
                         for key, future in futures.items():
                             self.checkpoints[key] = future.result()

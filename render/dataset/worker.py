@@ -20,7 +20,6 @@ import ctypes
 import gc
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -30,19 +29,7 @@ from scenegen.atomic import atomic_write_json
 from scenegen.dataset.manifest import file_checksums
 from scenegen.dataset.tasks import Task
 from scenegen.errors import UserError
-
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """Ask Linux to kill this process when its parent dies (elsewhere: nothing), then check it is alive."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent_pid:       # the parent died before prctl took effect
-        sys.exit(3)
-
+from scenegen.lifetime import die_with_parent
 
 def worker_processes(root: Path) -> list[int]:
     """Process ids of the workers rendering into the dataset at root on this machine (Linux: from /proc)."""
@@ -187,7 +174,7 @@ def serve(root: Path, requests, answers) -> None:
 
 def main(argv: list[str]) -> int:
     root, parent = Path(argv[0]), int(argv[1])
-    _die_with_parent(parent)
+    die_with_parent(parent)
     # meta.json records the command line of a `scenegen render`; this one (paths, a pid) is not such a
     # command and would make the files differ from run to run.
     sys.argv = ["render.dataset.worker"]
