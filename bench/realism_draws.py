@@ -60,6 +60,13 @@ def spread(values: list[float]) -> float:
     return float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
 
 
+def crop_means(result: dict) -> dict:
+    """Mean L*, local contrast and spectrum slope of the synthetic crops and of the two real halves (seed 0's)."""
+    st = result["statistics"]
+    return {side: {"L": st["colour_lab"][side]["mean"][0], "local_contrast": st["local_contrast"][side]["mean"],
+                   "spectrum_slope": st["spectrum_slope"][side]["mean"]} for side in ("synthetic", "real_a", "real_b")}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pool", nargs="+", required=True, help="a folder of sequence folders, or sequence folders")
@@ -89,7 +96,8 @@ def main() -> int:
                   f"{d['classifier_floor']:.3f})", flush=True)
         size = {"worlds": worlds, "draws": [{"sequences": [p.name for p in draw], **{
             key: results[k][key] for key in ("fwd", "fwd_std", "fwd_floor", "classifier_accuracy",
-                                             "classifier_accuracy_std", "classifier_floor", "samples")}}
+                                             "classifier_accuracy_std", "classifier_floor", "samples",
+                                             "statistics_table")}, "means": crop_means(results[k])}
             for k, draw in enumerate(draws)]}
         for key in FIGURES:
             size[f"{key}_over_draws"] = [float(np.mean([r[key] for r in results])), spread([r[key] for r in results])]
