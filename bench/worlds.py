@@ -26,18 +26,9 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from scenegen.textures import bake_texture  # noqa: E402
 from scenegen.worlds import build_world  # noqa: E402
-from scenegen.worlds.config import WorldConfig  # noqa: E402
+from scenegen.worlds.config import WorldConfig, single_landscape  # noqa: E402
 
 KINDS = ("rural", "urban")
-
-
-def only(landscape: str) -> WorldConfig:
-    """Settings under which every rural world draws this landscape."""
-    shares = {"woodland_probability": 0.0, "pasture_probability": 0.0, "parkland_probability": 0.0,
-              "forest_probability": 0.0}
-    if landscape != "arable":
-        shares[f"{landscape}_probability"] = 1.0
-    return WorldConfig(**shares)
 
 
 def bench_generation(seeds: int, landscapes: bool = False) -> None:
@@ -45,7 +36,7 @@ def bench_generation(seeds: int, landscapes: bool = False) -> None:
     if landscapes:
         from scenegen.worlds.fields import LANDSCAPES
 
-        rows += [(f"rural/{name}", "rural", only(name)) for name in LANDSCAPES]
+        rows += [(f"rural/{name}", "rural", single_landscape(name)) for name in LANDSCAPES]
     print(f"load average before: {os.getloadavg()[0]:.1f}")
     print(f"{'kind':15} {'s/world (median)':>17} {'max s':>7} {'triangles (median)':>19} {'max':>9} {'objects':>8} "
           f"{'materials':>9} {'bake s/material':>16}")

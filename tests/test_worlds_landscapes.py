@@ -15,7 +15,7 @@ from scenegen.errors import UserError
 from scenegen.spec import Weather
 from scenegen.worlds import build_world
 from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.config import WorldConfig
+from scenegen.worlds.config import WorldConfig, single_landscape
 from scenegen.worlds.fields import LANDSCAPES, choose_landscape
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.parkland import LIFT_M, add_parkland
@@ -24,8 +24,8 @@ from scenegen.worlds.terrain import make_terrain
 from scenegen.worlds.vegetation import add_trees
 from scenegen.worlds.woods import woodlot
 
-PARK = WorldConfig(parkland_probability=1.0, woodland_probability=0.0, pasture_probability=0.0)
-FOREST = WorldConfig(forest_probability=1.0, woodland_probability=0.0, pasture_probability=0.0)
+PARK = single_landscape("parkland")
+FOREST = single_landscape("forest")
 
 
 def test_the_draw_of_todays_landscapes_is_unchanged_while_the_new_ones_are_off():
@@ -42,6 +42,15 @@ def test_landscape_probabilities_over_one_are_refused():
         WorldConfig(parkland_probability=0.6, woodland_probability=0.3, pasture_probability=0.3)
     with pytest.raises(UserError, match="probability"):
         WorldConfig(forest_probability=-0.1)
+
+
+def test_a_single_landscape_is_drawn_every_time_and_an_unknown_one_is_refused():
+    for name in LANDSCAPES:
+        cfg = single_landscape(name)
+        shares = (cfg.pasture_probability, cfg.woodland_probability, cfg.parkland_probability, cfg.forest_probability)
+        assert {choose_landscape(np.random.default_rng(s), *shares) for s in range(50)} == {name}
+    with pytest.raises(UserError, match="unknown landscape 'moor'; choose one of arable, pasture"):
+        single_landscape("moor")
 
 
 def _park(seed: int):

@@ -7,6 +7,11 @@ from dataclasses import dataclass, field, fields
 from scenegen.errors import UserError
 
 
+# the rural landscapes a seed may draw instead of arable farmland (scenegen/worlds/fields.py LANDSCAPES)
+LANDSCAPE_PROBABILITIES = ("pasture_probability", "woodland_probability", "parkland_probability",
+                           "forest_probability")
+
+
 def _range(low, high):
     return field(default_factory=lambda: [low, high])
 
@@ -56,7 +61,7 @@ class WorldConfig:
                 if len(value) != 2 or value[0] > value[1]:
                     raise UserError(f"world setting {f.name} = {value} must be a range [low, high] with low <= high")
         for name in ("overcast_probability", "haze_probability", "rain_probability", "parked_car_probability",
-                     "pasture_probability", "woodland_probability", "parkland_probability", "forest_probability"):
+                     *LANDSCAPE_PROBABILITIES):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise UserError(f"world setting {name} = {getattr(self, name)} must be a probability in [0, 1]")
         if (self.pasture_probability + self.woodland_probability + self.parkland_probability
@@ -78,3 +83,11 @@ class WorldConfig:
             raise UserError(f"world setting block_size_m = {self.block_size_m} must start at 32 m or more")
         if self.field_size_m[0] < 20.0:
             raise UserError(f"world setting field_size_m = {self.field_size_m} must start at 20 m or more")
+
+
+def single_landscape(name: str) -> WorldConfig:
+    """Settings under which every rural world draws the landscape `name` ("arable": none of the others)."""
+    if name != "arable" and f"{name}_probability" not in LANDSCAPE_PROBABILITIES:
+        names = ", ".join(["arable"] + [p.removesuffix("_probability") for p in LANDSCAPE_PROBABILITIES])
+        raise UserError(f"unknown landscape {name!r}; choose one of {names}")
+    return WorldConfig(**{p: float(p == f"{name}_probability") for p in LANDSCAPE_PROBABILITIES})
