@@ -14,7 +14,6 @@ Every draw holds each scene x trajectory kind of the pool as evenly as the pool 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -61,10 +60,16 @@ def spread(values: list[float]) -> float:
 
 
 def crop_means(result: dict) -> dict:
-    """Mean L*, local contrast and spectrum slope of the synthetic crops and of the two real halves (seed 0's)."""
+    """Mean L*, a*, b*, chroma, spread of L*, local contrast and spectrum slope of the synthetic crops and of the two
+    real halves (seed 0's)."""
     st = result["statistics"]
-    return {side: {"L": st["colour_lab"][side]["mean"][0], "local_contrast": st["local_contrast"][side]["mean"],
-                   "spectrum_slope": st["spectrum_slope"][side]["mean"]} for side in ("synthetic", "real_a", "real_b")}
+
+    def of(side: str) -> dict:
+        lab = st["colour_lab"][side]
+        return {"L": lab["mean"][0], "a": lab["mean"][1], "b": lab["mean"][2], "L_std": lab["std"][0],
+                "chroma": lab.get("chroma_mean"), "local_contrast": st["local_contrast"][side]["mean"],
+                "spectrum_slope": st["spectrum_slope"][side]["mean"]}
+    return {side: of(side) for side in ("synthetic", "real_a", "real_b")}
 
 
 def main() -> int:
@@ -93,7 +98,9 @@ def main() -> int:
             results.append(d)
             print(f"{worlds} worlds, draw {k}: FWD {d['fwd']:.3f} ± {d['fwd_std']:.3f} (floor {d['fwd_floor']:.3f}), "
                   f"classifier {d['classifier_accuracy']:.3f} ± {d['classifier_accuracy_std']:.3f} (floor "
-                  f"{d['classifier_floor']:.3f})", flush=True)
+                  f"{d['classifier_floor']:.3f}); colour distance by channel (floor): " + ", ".join(
+                      f"{c} {v['distance']:.3f} ({v['floor']:.3f})"
+                      for c, v in d["statistics_table"]["colour_lab"]["channels"].items()), flush=True)
         size = {"worlds": worlds, "draws": [{"sequences": [p.name for p in draw], **{
             key: results[k][key] for key in ("fwd", "fwd_std", "fwd_floor", "classifier_accuracy",
                                              "classifier_accuracy_std", "classifier_floor", "samples",

@@ -131,6 +131,26 @@ def test_statistics_see_a_blur_in_gradients_spectrum_and_contrast():
     assert sblur["local_contrast"]["mean"] < sa["local_contrast"]["mean"]
 
 
+def test_colour_distance_tells_saturation_from_brightness_channel_by_channel():
+    """Halving the saturation around each pixel's grey leaves L* nearly alone and moves a* and b*: the channels'
+    distances say which; brightening moves L* first."""
+    rng = np.random.default_rng(3)
+    a = np.stack([pink_noise_image(rng, 64, 64) for _ in range(40)])
+    b = np.stack([pink_noise_image(rng, 64, 64) for _ in range(40)])
+    grey = a.astype(np.float32).mean(-1, keepdims=True)
+    desaturated = np.clip(grey + 0.3 * (a - grey), 0, 255).astype(np.uint8)
+    brighter = np.clip(a.astype(np.float32) * 1.4, 0, 255).astype(np.uint8)
+    sa, sb = summarise(a), summarise(b)
+    pale, light = compare(summarise(desaturated), sa, sb)["colour_lab"], compare(summarise(brighter), sa, sb)["colour_lab"]
+    assert set(pale["channels"]) == set("Lab")
+    for c in "ab":
+        assert pale["channels"][c]["distance"] > 3 * pale["channels"][c]["floor"], c
+        assert pale["channels"][c]["distance"] > 2 * pale["channels"]["L"]["distance"], c
+    assert light["channels"]["L"]["distance"] > 2 * max(light["channels"][c]["distance"] for c in "ab")
+    assert pale["distance"] == pytest.approx(np.mean([v["distance"] for v in pale["channels"].values()]))
+    assert summarise(desaturated)["colour_lab"]["chroma_mean"] < 0.5 * sa["colour_lab"]["chroma_mean"]
+
+
 def test_resampling_to_a_common_angular_resolution():
     refs = [ImageRef(None, "a", 0, 700.0, 700.0), ImageRef(None, "b", 0, 280.0, 280.0)]
     assert common_pixels_per_radian(refs, None) == 280.0

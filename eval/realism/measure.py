@@ -150,7 +150,8 @@ def summary(p: Prepared, settings: RealismSettings, seeds: list[dict], seconds: 
         doc[f"{key}_per_seed"] = values
     stats = seeds[0]["statistics"]
     doc["statistics"] = stats
-    doc["statistics_table"] = {k: {"distance": v["distance"], "floor": v["floor"]} for k, v in stats.items()}
+    doc["statistics_table"] = {k: {key: v[key] for key in ("distance", "floor", "channels") if key in v}
+                               for k, v in stats.items()}
     sources = lambda refs: sorted({r.source for r in refs})   # noqa: E731
     doc["samples"] = {
         "synthetic": {"images": len(p.synthetic_refs), "sources": sources(p.synthetic_refs)},

@@ -7,7 +7,8 @@
 - local contrast: standard deviation of L* in a 7 x 7 window around every pixel.
 
 The distance between two sets is the Jensen-Shannon distance (base 2: 0 same, 1 disjoint) of their
-histograms; for colour, the mean over the three channels.
+histograms; for colour, the mean over the three channels, each channel's distance kept beside it (`channels`)
+so that a gap in brightness (L*) can be told from one in hue and saturation (a*, b*).
 """
 
 from __future__ import annotations
@@ -63,7 +64,8 @@ def summarise(crops: np.ndarray) -> dict:
     return {
         "colour_lab": {"L": _hist(lab[..., 0], LAB_EDGES["L"]), "a": _hist(lab[..., 1], LAB_EDGES["a"]),
                        "b": _hist(lab[..., 2], LAB_EDGES["b"]),
-                       "mean": lab.reshape(-1, 3).mean(0), "std": lab.reshape(-1, 3).std(0)},
+                       "mean": lab.reshape(-1, 3).mean(0), "std": lab.reshape(-1, 3).std(0),
+                       "chroma_mean": float(np.hypot(lab[..., 1], lab[..., 2]).mean())},
         "gradient": {"hist": np.mean([gradient_histogram(c) for c in crops], axis=0)},
         "spectrum_slope": {"hist": _hist(slopes, SLOPE_EDGES), "mean": float(slopes.mean()),
                            "std": float(slopes.std()), "freqs": freqs,
@@ -77,10 +79,15 @@ def _js(p: np.ndarray, q: np.ndarray) -> float:
     return float(jensenshannon(p, q, base=2))
 
 
+def colour_channel_distances(a: dict, b: dict) -> dict:
+    """Jensen-Shannon distance of two summaries' L*, a* and b* histograms, channel by channel."""
+    return {c: _js(a["colour_lab"][c], b["colour_lab"][c]) for c in "Lab"}
+
+
 def distance(a: dict, b: dict, statistic: str) -> float:
     """Jensen-Shannon distance of two summaries' histograms of one statistic."""
     if statistic == "colour_lab":
-        return float(np.mean([_js(a[statistic][c], b[statistic][c]) for c in "Lab"]))
+        return float(np.mean(list(colour_channel_distances(a, b).values())))
     return _js(a[statistic]["hist"], b[statistic]["hist"])
 
 
@@ -89,7 +96,11 @@ EDGES = {"gradient": GRAD_BINS, "spectrum_slope": SLOPE_EDGES, "local_contrast":
 
 
 def compare(synthetic: dict, real_a: dict, real_b: dict) -> dict:
-    """Per statistic: distance synthetic vs real half B, the floor real half A vs B, and the three summaries."""
-    return {name: {"distance": distance(synthetic, real_b, name), "floor": distance(real_a, real_b, name),
-                   "synthetic": synthetic[name], "real_a": real_a[name], "real_b": real_b[name]}
-            for name in STATISTICS}
+    """Per statistic: distance synthetic vs real half B, the floor real half A vs B, and the three summaries;
+    for colour also each channel's distance and floor."""
+    out = {name: {"distance": distance(synthetic, real_b, name), "floor": distance(real_a, real_b, name),
+                  "synthetic": synthetic[name], "real_a": real_a[name], "real_b": real_b[name]}
+           for name in STATISTICS}
+    gap, floor = colour_channel_distances(synthetic, real_b), colour_channel_distances(real_a, real_b)
+    out["colour_lab"]["channels"] = {c: {"distance": gap[c], "floor": floor[c]} for c in "Lab"}
+    return out
