@@ -219,3 +219,4 @@ def test_report_block_renders_every_number_and_figure(sets, tmp_path):
     md = to_markdown("t", [("realism", blocks)], doc)
     assert html.count("<img") == len(figs) == 5
     assert "0.4200" in md and "Frechet Wavelet Distance" in md and "n/a" not in md
+    assert all(f"colour (CIE Lab): {c}* only" in md for c in "Lab")

@@ -262,6 +262,17 @@ REALISM_STATISTICS = {"colour_lab": "colour (CIE Lab)", "gradient": "gradient ma
                       "spectrum_slope": "power spectrum slope", "local_contrast": "local contrast"}
 
 
+def realism_statistic_rows(r: dict) -> list:
+    """A row per image statistic; colour also channel by channel where the realism document holds them."""
+    rows = []
+    for k, label in REALISM_STATISTICS.items():
+        rows.append([label, Num(f"realism/statistics_table/{k}/distance"), Num(f"realism/statistics_table/{k}/floor")])
+        for c in r["statistics_table"][k].get("channels", {}):
+            path = f"realism/statistics_table/{k}/channels/{c}"
+            rows.append([f"{label}: {c}* only", Num(f"{path}/distance"), Num(f"{path}/floor")])
+    return rows
+
+
 def realism_blocks(doc: dict, figs: dict[str, str]) -> list:
     """The realism section: FWD and the classifier test with spreads next to their floors, the statistics."""
     r = doc["realism"]
@@ -277,9 +288,7 @@ def realism_blocks(doc: dict, figs: dict[str, str]) -> list:
                   ["classifier accuracy (0.5 = indistinguishable)", Num("realism/classifier_accuracy"),
                    Num("realism/classifier_accuracy_std"), Num("realism/classifier_floor"),
                    Num("realism/classifier_floor_std")]]),
-              ("table", ["image statistic", "JS distance synthetic vs real", "floor"],
-               [[label, Num(f"realism/statistics_table/{k}/distance"), Num(f"realism/statistics_table/{k}/floor")]
-                for k, label in REALISM_STATISTICS.items()])]
+              ("table", ["image statistic", "JS distance synthetic vs real", "floor"], realism_statistic_rows(r))]
     h = r.get("headline_model")
     if h and (doc.get("matrix", {}).get(h["experiment"], {}).get(h["test"]) or {}).get(HEADLINE) is not None:
         blocks.append(("p", [f"What matters most: the synthetic-only model {h['experiment']} scores {HEADLINE} ",
