@@ -81,6 +81,8 @@ def main() -> int:
     ap.add_argument("--crops-per-image", type=int, default=CropSettings().per_image)
     ap.add_argument("--classifier-steps", type=int, default=ClassifierSettings().steps)
     ap.add_argument("--real", nargs="+", default=list(REAL))
+    ap.add_argument("--pixels-per-radian", type=float, default=None,
+                    help="compare at this angular scale (default: the coarsest of the inputs)")
     ap.add_argument("--shuffle-seed", type=int, default=0)
     ap.add_argument("--out", help="write every draw's realism figures to this JSON file")
     args = ap.parse_args()
@@ -88,7 +90,8 @@ def main() -> int:
     if len(pool) == 1 and not (pool[0] / "cameras.json").is_file():
         pool = [p for p in pool[0].iterdir() if (p / "cameras.json").is_file()]
     order = stratified_order(pool, args.shuffle_seed)
-    settings = RealismSettings(crop=CropSettings(per_image=args.crops_per_image),
+    crop = CropSettings(per_image=args.crops_per_image, pixels_per_radian=args.pixels_per_radian)
+    settings = RealismSettings(crop=crop,
                                classifier=ClassifierSettings(steps=args.classifier_steps), seeds=args.seeds)
     rows, doc = [], {"pool": [str(p) for p in pool], "settings": vars(args), "sizes": []}
     for worlds in args.worlds:
@@ -104,7 +107,8 @@ def main() -> int:
         size = {"worlds": worlds, "draws": [{"sequences": [p.name for p in draw], **{
             key: results[k][key] for key in ("fwd", "fwd_std", "fwd_floor", "classifier_accuracy",
                                              "classifier_accuracy_std", "classifier_floor", "samples",
-                                             "statistics_table")}, "means": crop_means(results[k])}
+                                             "statistics_table")}, "means": crop_means(results[k]),
+            "pixels_per_radian": results[k]["settings"]["pixels_per_radian_used"]}
             for k, draw in enumerate(draws)]}
         for key in FIGURES:
             size[f"{key}_over_draws"] = [float(np.mean([r[key] for r in results])), spread([r[key] for r in results])]
