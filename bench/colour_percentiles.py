@@ -17,27 +17,31 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-# OpenCV's sRGB (D65) to CIE Lab, as eval/realism/statistics.py converts crops.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from eval.realism.statistics import lab_pixels  # noqa: E402
+from render.images import IMAGE_SUFFIXES, list_images, read_rgb  # noqa: E402
+from scenegen.errors import UserError  # noqa: E402
+
 PERCENTILES = (5, 25, 50, 75, 95)
-IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff"}
 
 
 def images_of(pattern: str) -> list[Path]:
     """Image files in the folders a pattern names (a folder, or a glob of folders or files)."""
     found = []
     for p in map(Path, sorted(glob.glob(pattern))):
-        found += sorted(q for q in p.iterdir() if q.suffix.lower() in IMAGE_SUFFIXES) if p.is_dir() else [p]
-    return [p for p in found if p.suffix.lower() in IMAGE_SUFFIXES]
+        found += list_images(p) if p.is_dir() else [p] if p.suffix.lower() in IMAGE_SUFFIXES else []
+    return found
 
 
 def lab_of(paths: list[Path], width: int) -> np.ndarray:
     """(N pixels, 3) L*, a*, b* of every image, each resized to `width` pixels across (area averaging)."""
     out = []
     for p in paths:
-        rgb = cv2.imread(str(p), cv2.IMREAD_COLOR)[..., ::-1]
+        rgb = read_rgb(p)
         h, w = rgb.shape[:2]
         small = cv2.resize(rgb, (width, max(1, round(h * width / w))), interpolation=cv2.INTER_AREA)
-        out.append(cv2.cvtColor(small.astype(np.float32) / 255.0, cv2.COLOR_RGB2Lab).reshape(-1, 3))
+        out.append(lab_pixels(small).reshape(-1, 3))
     return np.concatenate(out)
 
 
@@ -52,8 +56,7 @@ def main() -> int:
     for pattern in args.sets:
         paths = images_of(pattern)
         if not paths:
-            print(f"error: {pattern} holds no images", file=sys.stderr)
-            return 1
+            raise UserError(f"{pattern} holds no images ({', '.join(IMAGE_SUFFIXES)})")
         lab = lab_of(paths, args.width)
         chroma = np.hypot(lab[:, 1], lab[:, 2])
         levels = " / ".join(f"{v:.1f}" for v in np.percentile(lab[:, 0], PERCENTILES))
@@ -63,4 +66,8 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)

@@ -25,11 +25,10 @@ CONTRAST_EDGES = np.linspace(0.0, 25.0, 51)
 CONTRAST_WINDOW = 7
 
 
-def lab_pixels(crops: np.ndarray) -> np.ndarray:
-    """(N, S, S, 3) uint8 sRGB -> (N, S, S, 3) float32 L* a* b*."""
-    n, s = crops.shape[:2]
-    flat = (crops.reshape(n * s, s, 3).astype(np.float32) / 255.0)
-    return cv2.cvtColor(flat, cv2.COLOR_RGB2Lab).reshape(crops.shape)
+def lab_pixels(rgb: np.ndarray) -> np.ndarray:
+    """(..., 3) uint8 sRGB (crops, an image) -> the same shape in float32 L* a* b*."""
+    column = rgb.reshape(-1, 1, 3).astype(np.float32) / 255.0       # cv2 converts images: one pixel a row
+    return cv2.cvtColor(column, cv2.COLOR_RGB2Lab).reshape(rgb.shape)
 
 
 def _hist(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
