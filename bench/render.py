@@ -190,7 +190,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--hfov-deg", type=float, default=70.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--landscape", default=None,
-                        help="rural worlds draw only this landscape (arable, pasture, woodland, parkland, forest)")
+                        help="rural worlds draw only this landscape (arable, pasture, woodland, parkland, forest, "
+                             "construction)")
     parser.add_argument("--flight-preset", default="default", help="flight envelope (scenegen/trajectories/presets.py)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                         help="change a RenderSettings field (repeatable), e.g. --set samples=4")

@@ -42,8 +42,9 @@ def add_arguments(parser) -> None:
                         help="with --mixture: the share of the worlds each REAL folder gets, in their order "
                              "(default: equal)")
     parser.add_argument("--landscapes", nargs="+", default=None, metavar="NAME=SHARE",
-                        help="the share of the rural worlds each landscape gets (woodland, pasture, parkland, forest; "
-                             "arable takes the rest), e.g. parkland=0.45 forest=0.15 for parkland surveys")
+                        help="the share of the rural worlds each landscape gets (woodland, pasture, parkland, forest, "
+                             "construction; arable takes the rest), e.g. parkland=0.45 forest=0.15 for parkland "
+                             "surveys, construction=0.8 for a construction site")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 

@@ -119,7 +119,8 @@ def test_a_mixture_flies_each_target_in_its_share_of_the_worlds():
 def test_landscapes_become_the_plans_world_probabilities():
     mix = parse_landscapes(["parkland=0.45", "forest=0.15"])
     assert mix == {"woodland_probability": 0.0, "pasture_probability": 0.0, "parkland_probability": 0.45,
-                   "forest_probability": 0.15}
+                   "forest_probability": 0.15, "construction_probability": 0.0}
+    assert parse_landscapes(["construction=0.8"])["construction_probability"] == 0.8
     base = {"seeds": [0, 3], "frames": 4, "groups": [{"scene": "rural", "trajectory": "forward", "count": 2}],
             "world": {"sun_elevation_deg": [30.0, 50.0], "woodland_probability": 0.3}}
     plan = with_landscapes(matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, base), mix)

@@ -15,7 +15,7 @@ from scenegen.errors import UserError
 from scenegen.spec import Weather
 from scenegen.worlds import build_world
 from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.config import WorldConfig, single_landscape
+from scenegen.worlds.config import LANDSCAPE_PROBABILITIES, WorldConfig, single_landscape
 from scenegen.worlds.fields import LANDSCAPES, choose_landscape
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.parkland import LIFT_M, add_parkland
@@ -33,7 +33,7 @@ def test_the_draw_of_todays_landscapes_is_unchanged_while_the_new_ones_are_off()
         u = np.random.default_rng(seed).random()
         before = "woodland" if u < 0.2 else "pasture" if u < 0.2 + 0.3 else "arable"     # the draw before parkland
         assert choose_landscape(np.random.default_rng(seed), 0.3, 0.2, 0.0, 0.0) == before
-    drawn = {choose_landscape(np.random.default_rng(s), 0.2, 0.2, 0.2, 0.2) for s in range(200)}
+    drawn = {choose_landscape(np.random.default_rng(s), 0.16, 0.16, 0.16, 0.16, 0.16) for s in range(200)}
     assert drawn == set(LANDSCAPES)
 
 
@@ -47,7 +47,7 @@ def test_landscape_probabilities_over_one_are_refused():
 def test_a_single_landscape_is_drawn_every_time_and_an_unknown_one_is_refused():
     for name in LANDSCAPES:
         cfg = single_landscape(name)
-        shares = (cfg.pasture_probability, cfg.woodland_probability, cfg.parkland_probability, cfg.forest_probability)
+        shares = [getattr(cfg, p) for p in LANDSCAPE_PROBABILITIES]
         assert {choose_landscape(np.random.default_rng(s), *shares) for s in range(50)} == {name}
     with pytest.raises(UserError, match="unknown landscape 'moor'; choose one of arable, pasture"):
         single_landscape("moor")

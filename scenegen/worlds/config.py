@@ -9,7 +9,7 @@ from scenegen.errors import UserError
 
 # the rural landscapes a seed may draw instead of arable farmland (scenegen/worlds/fields.py LANDSCAPES)
 LANDSCAPE_PROBABILITIES = ("pasture_probability", "woodland_probability", "parkland_probability",
-                           "forest_probability")
+                           "forest_probability", "construction_probability")
 
 
 def _range(low, high):
@@ -43,6 +43,7 @@ class WorldConfig:
     woodland_probability: float = 0.2    # mostly wooded, with grass clearings
     parkland_probability: float = 0.0    # mown meadows in broadleaf woods: paths, avenues, lone trees, a riding ring
     forest_probability: float = 0.0      # a continuous canopy over three quarters or more, with clearings
+    construction_probability: float = 0.0   # an earthworks site: bare earth, haul roads, spoil heaps, pipes, machines
     copses: list[int] = _range(4, 10)                    # small clusters of trees on meadows
     single_trees: list[int] = _range(20, 60)
 
@@ -64,10 +65,9 @@ class WorldConfig:
                      *LANDSCAPE_PROBABILITIES):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise UserError(f"world setting {name} = {getattr(self, name)} must be a probability in [0, 1]")
-        if (self.pasture_probability + self.woodland_probability + self.parkland_probability
-                + self.forest_probability) > 1.0 + 1e-9:
-            raise UserError("world settings pasture_probability + woodland_probability + parkland_probability + "
-                            "forest_probability must not exceed 1 (arable land takes what is left)")
+        if sum(getattr(self, name) for name in LANDSCAPE_PROBABILITIES) > 1.0 + 1e-9:
+            raise UserError(f"world settings {' + '.join(LANDSCAPE_PROBABILITIES)} must not exceed 1 "
+                            "(arable land takes what is left)")
         if self.size_m < 400.0:
             raise UserError(f"world setting size_m = {self.size_m} is too small; use at least 400 m")
         if not 0.0 < self.height_cell_m <= 2.0:

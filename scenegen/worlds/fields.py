@@ -14,8 +14,8 @@ from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.ground import GroundVariation, draped_disc, field_lines, grass_relief, row_canopy, wandering_path
 from scenegen.worlds.noise import NoiseField
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.props import straight_strips
-from scenegen.worlds.shapes import concat_parts, polyline_frames
+from scenegen.worlds.props import straight_strips, wheel_ruts
+from scenegen.worlds.shapes import concat_parts
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 
@@ -25,7 +25,7 @@ CROPS = ("wheat", "ploughed", "green_crop", "rapeseed", "stubble", "meadow", "gr
 CROP_WEIGHTS = {"arable": np.array([3, 2, 2, 1, 2, 3, 3, 2, 1.5, 0.6], dtype=np.float64),
                 "grassland": np.array([0.4, 0.2, 0.2, 0.0, 0.3, 4, 4, 3, 0.4, 0.4], dtype=np.float64),
                 "parkland": np.array([0, 0, 0, 0, 0, 3, 5, 2, 0, 0.2], dtype=np.float64)}
-LANDSCAPES = ("arable", "pasture", "woodland", "parkland", "forest")
+LANDSCAPES = ("arable", "pasture", "woodland", "parkland", "forest", "construction")
 # (low, high) share of a field covered by its partner material, per crop
 COVERAGE = {"wheat": (0.05, 0.35), "ploughed": (0.05, 0.4), "green_crop": (0.05, 0.3), "rapeseed": (0.03, 0.2),
             "stubble": (0.1, 0.5), "meadow": (0.1, 0.5), "grass": (0.05, 0.45), "hay_meadow": (0.05, 0.35),
@@ -36,12 +36,14 @@ TYRE_TRACK_CROPS = ("meadow", "grass", "hay_meadow", "stubble", "ploughed")
 
 
 def choose_landscape(rng: np.random.Generator, pasture_probability: float, woodland_probability: float,
-                     parkland_probability: float = 0.0, forest_probability: float = 0.0) -> str:
+                     parkland_probability: float = 0.0, forest_probability: float = 0.0,
+                     construction_probability: float = 0.0) -> str:
     """One of LANDSCAPES (one draw, whatever the probabilities; arable takes what the others leave)."""
     u = rng.random()
     bound = 0.0
     for name, p in (("woodland", woodland_probability), ("pasture", pasture_probability),
-                    ("parkland", parkland_probability), ("forest", forest_probability)):
+                    ("parkland", parkland_probability), ("forest", forest_probability),
+                    ("construction", construction_probability)):
         bound += p
         if u < bound:
             return name
@@ -92,11 +94,7 @@ def add_field(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, te
     if crop in TYRE_TRACK_CROPS and rng.random() < 0.45:
         track = lib.pick("tyre_track", rng, 2)
         path = wandering_path(rng, rect, 4.0, bends=int(rng.integers(1, 4)))
-        pts, left, _ = polyline_frames(path, 2.0)
-        for side in (-0.85, 0.85):
-            wheel = pts + side * left
-            asm.add("tyre_track", track, straight_strips(terrain, wheel[:-1], wheel[1:], 0.42, 0.025,
-                                                         lib.get(track).tile_m, step=2.0))
+        asm.add("tyre_track", track, wheel_ruts(terrain, path, lib.get(track).tile_m))
     if crop in ("ploughed", "stubble", "maize") and rng.random() < 0.5:
         _puddles(asm, lib, rng, terrain, rect, int(rng.integers(1, 4)))
     return info

@@ -65,6 +65,12 @@ KINDS: dict[str, MaterialKind] = {
     "plaza": MaterialKind("tiles", (0.70, 0.62, 0.52), (0.50, 0.46, 0.40), 3.0, 0.75, params={"count": 3, "grout": 0.05}, wet=True),
     "courtyard": MaterialKind("noise", (0.55, 0.54, 0.52), (0.42, 0.42, 0.40), 8.0, 0.85, params={"cells": 12, "contrast": 0.8}, wet=True),
     "sand": MaterialKind("noise", (0.74, 0.64, 0.48), (0.60, 0.50, 0.36), 6.0, 0.95, params={"cells": 14, "contrast": 1.1}),
+    # a construction site (scenegen.worlds.construction): graded earth greyer than a field's soil (the caliterra
+    # survey's ground has a chroma of about 7), compacted haul roads paler than it, darker loose spoil
+    "site_earth": MaterialKind("noise", (0.47, 0.43, 0.37), (0.35, 0.32, 0.27), 6.0, 0.95, params={"cells": 14, "contrast": 1.3}, wet=True, tint=0.08, partner="site_grass"),
+    "site_grass": MaterialKind("noise", (0.34, 0.37, 0.25), (0.26, 0.29, 0.19), 8.0, 0.9, params={"cells": 8, "contrast": 0.8}, tint=0.08),
+    "haul_road": MaterialKind("noise", (0.56, 0.52, 0.46), (0.44, 0.41, 0.36), 6.0, 0.95, params={"cells": 14, "contrast": 1.2}, wet=True, tint=0.06, partner="site_earth"),
+    "spoil": MaterialKind("noise", (0.40, 0.35, 0.29), (0.28, 0.25, 0.21), 5.0, 0.95, params={"cells": 16, "contrast": 1.4}, wet=True, tint=0.08, partner="site_earth"),
     "water": MaterialKind("water", (0.10, 0.20, 0.22), (0.20, 0.32, 0.33), 8.0, 0.05, params={"ripples": 6}, tint=0.06),
     "pool_water": MaterialKind("water", (0.20, 0.55, 0.65), (0.35, 0.70, 0.78), 3.0, 0.05, params={"ripples": 4}, tint=0.05),
     # the far landscape around the world (scenegen.worlds.horizon): fields blending into forest
@@ -117,6 +123,9 @@ KINDS: dict[str, MaterialKind] = {
     "car_glass": MaterialKind("solid", (0.08, 0.09, 0.11), tile_m=2.0, roughness=0.1, params={"grain": 0.15}, tint=0.05),
     "machine_paint": MaterialKind("solid", (0.20, 0.45, 0.15), tile_m=2.0, roughness=0.4, metallic=0.3, params={"grain": 0.06}, tint=0.1),
     "machine_red": MaterialKind("solid", (0.62, 0.12, 0.08), tile_m=2.0, roughness=0.4, metallic=0.3, params={"grain": 0.06}, tint=0.1),
+    "precast": MaterialKind("noise", (0.80, 0.80, 0.78), (0.68, 0.68, 0.66), 2.0, 0.85, params={"cells": 6, "contrast": 0.6}, tint=0.05),
+    "site_cabin": MaterialKind("solid", (0.88, 0.88, 0.86), tile_m=2.0, roughness=0.6, params={"grain": 0.05}, tint=0.08),
+    "machine_yellow": MaterialKind("solid", (0.86, 0.62, 0.10), tile_m=2.0, roughness=0.45, metallic=0.3, params={"grain": 0.06}, tint=0.08),
     "bin_green": MaterialKind("solid", (0.12, 0.28, 0.16), tile_m=1.0, roughness=0.5, params={"grain": 0.08}, tint=0.2),
 }
 

@@ -13,6 +13,9 @@ KIND_WEIGHTS = {"farmstead": 3.0, "building": 2.0, "landmark": 2.0, "tree_group"
 # the land itself, where surveys fly parkland and forest: a meadow (woods at its edges), woods, park features, seldom a farm
 SURVEY_KIND_WEIGHTS = {"farmstead": 0.3, "building": 0.3, "landmark": 2.0, "tree_group": 2.0, "crossing": 0.5,
                        "point": 3.0}
+# a construction site: its heaps, pipes and machines, the pad, its cabins; the woods around it seldom
+SITE_KIND_WEIGHTS = {"farmstead": 0.3, "building": 1.0, "landmark": 3.0, "tree_group": 0.3, "crossing": 0.3,
+                     "point": 2.0}
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""Small objects: draped strips (roads, tracks, markings), fences, hay bales, machinery, cars, street lights."""
+"""Small objects: draped strips (roads, tracks, markings), fences, hay bales, farm and site machinery, cars, street
+lights."""
 
 from __future__ import annotations
 
@@ -48,6 +49,17 @@ def straight_strips(terrain: Terrain, a: np.ndarray, b: np.ndarray, width: float
     template = grid_surface(np.zeros((rows, 2, 3)), np.zeros((rows, 2, 2))).faces      # one strip's faces
     faces = (template[None] + (np.arange(len(a)) * rows * 2)[:, None, None]).reshape(-1, 3)
     return Part(np.concatenate([xy, z[..., None]], axis=-1).reshape(-1, 3), faces, uv.reshape(-1, 2) / tile_m)
+
+
+def wheel_ruts(terrain: Terrain, path: np.ndarray, tile_m: float, gauge: float = 1.7, width: float = 0.42,
+               lift: float = 0.025) -> Part:
+    """The two tyre marks a vehicle leaves along a polyline (K, 2), ``gauge`` metres apart, draped on the ground."""
+    pts, left, _ = polyline_frames(path, 2.0)
+    ruts = []
+    for side in (-gauge / 2, gauge / 2):
+        wheel = pts + side * left
+        ruts.append(straight_strips(terrain, wheel[:-1], wheel[1:], width, lift, tile_m, step=2.0))
+    return concat_parts(ruts)
 
 
 def dashes(path: np.ndarray, dash: float, gap: float, offset: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -141,6 +153,45 @@ def farm_machine(terrain: Terrain, kind: str, xy, yaw: float, tile_m: float, tyr
         tyres = wheels(terrain, xy, yaw, [(2.0, 0.85, 0.7), (-2.6, 0.6, 0.5)], 3.0, tyre_tile_m)
         return concat_parts([body, header, tank]), cabin, tyres
     raise ValueError(f"unknown farm machine {kind!r}")
+
+
+def site_machine(terrain: Terrain, kind: str, xy, yaw: float, slew: float, tile_m: float,
+                 tyre_tile_m: float) -> tuple[Part, Part, Part]:
+    """An excavator (its upper body turned ``slew`` radians on its tracks, boom and bucket reaching out), a
+    dump truck or a bulldozer: (painted body, glass, tracks or tyres); tile sizes of paint and rubber."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(1, 2)
+    ahead = np.array([np.cos(yaw), np.sin(yaw)])
+    side = np.array([-ahead[1], ahead[0]])
+    g = float(terrain.height_at(xy)[0])
+    if kind == "excavator":
+        tracks = boxes(np.c_[np.r_[xy + 1.2 * side, xy - 1.2 * side], [g - 0.05, g - 0.05]],
+                       [[4.4, 0.75, 0.9], [4.4, 0.75, 0.9]], yaw, tyre_tile_m)
+        turn = yaw + slew
+        reach = np.array([np.cos(turn), np.sin(turn)])
+        across = np.array([-reach[1], reach[0]])
+        house = boxes(np.c_[xy - 0.4 * reach, g + 0.95], [[3.4, 2.6, 1.15]], turn, tile_m)
+        cabin = boxes(np.c_[xy + 0.6 * reach + 0.7 * across, g + 2.1], [[1.2, 1.0, 1.45]], turn, tile_m)
+        root = np.c_[xy + 1.0 * reach - 0.2 * across, g + 1.9]
+        elbow = np.c_[xy + 4.2 * reach - 0.2 * across, g + 4.3]
+        wrist = np.c_[xy + 6.4 * reach - 0.2 * across, g + 0.9]
+        arm = concat_parts([beams(root, elbow, 0.55, 0.6, tile_m), beams(elbow, wrist, 0.45, 0.5, tile_m),
+                            boxes(np.c_[wrist[:, :2], g + 0.05], [[1.0, 1.1, 0.9]], turn, tile_m)])
+        return concat_parts([house, arm]), cabin, tracks
+    if kind == "dump_truck":
+        chassis = boxes(np.c_[xy, g + 0.7], [[8.0, 2.5, 0.5]], yaw, tile_m)
+        cab = boxes(np.c_[xy + 3.0 * ahead, g + 1.2], [[2.0, 2.5, 1.3]], yaw, tile_m)
+        bed = boxes(np.c_[xy - 1.0 * ahead, g + 1.2], [[5.4, 2.6, 1.5]], yaw, tile_m)
+        glass = boxes(np.c_[xy + 3.2 * ahead, g + 2.5], [[1.5, 2.2, 0.9]], yaw, tile_m)
+        tyres = wheels(terrain, xy, yaw, [(3.0, 0.6, 0.45), (-1.2, 0.6, 0.9), (-2.7, 0.6, 0.9)], 2.1, tyre_tile_m)
+        return concat_parts([chassis, cab, bed]), glass, tyres
+    if kind == "bulldozer":
+        tracks = boxes(np.c_[np.r_[xy + 1.1 * side, xy - 1.1 * side], [g - 0.05, g - 0.05]],
+                       [[3.8, 0.65, 0.95], [3.8, 0.65, 0.95]], yaw, tyre_tile_m)
+        body = boxes(np.c_[xy, g + 0.9], [[3.6, 1.6, 1.2]], yaw, tile_m)
+        blade = boxes(np.c_[xy + 2.5 * ahead, g - 0.05], [[0.4, 3.4, 1.2]], yaw, tile_m)
+        cabin = boxes(np.c_[xy - 0.7 * ahead, g + 2.1], [[1.5, 1.4, 1.3]], yaw, tile_m)
+        return concat_parts([body, blade]), cabin, tracks
+    raise ValueError(f"unknown site machine {kind!r}")
 
 
 CAR = {"length": 4.3, "width": 1.8, "body_height": 0.85, "cabin_length": 2.2, "cabin_height": 0.6, "cabin_shift": -0.2}

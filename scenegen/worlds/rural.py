@@ -2,7 +2,8 @@
 farmsteads, a road with a power line, worn farm tracks, a footpath, ponds and the land to the horizon.
 
 The seed draws the landscape (WorldConfig's probabilities): arable farmland, pasture, woodland, parkland (the
-park's paths, rings and lone trees from scenegen.worlds.parkland) or forest."""
+park's paths, rings and lone trees from scenegen.worlds.parkland), forest, or a construction site in rough
+grassland (scenegen.worlds.construction: no farms, the fields and woods kept outside the site)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from scenegen.spec import SceneSpec
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.buildings import flat_surface
 from scenegen.worlds.config import WorldConfig
+from scenegen.worlds.construction import SitePlan, add_site, lines_outside, plan_site
 from scenegen.worlds.environment import draw_environment
 from scenegen.worlds.farmstead import FarmPlan, build_farmstead, plan_farmstead
 from scenegen.worlds.fields import add_field, add_grass_relief, choose_crop, choose_landscape
@@ -23,7 +25,7 @@ from scenegen.worlds.infrastructure import power_line
 from scenegen.worlds.layout import jittered_grid, outside, partition, snap
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.parkland import add_parkland
-from scenegen.worlds.poi import KIND_WEIGHTS, SURVEY_KIND_WEIGHTS, Candidate, choose_poi
+from scenegen.worlds.poi import KIND_WEIGHTS, SITE_KIND_WEIGHTS, SURVEY_KIND_WEIGHTS, Candidate, choose_poi
 from scenegen.worlds.props import CAR, boxy_vehicle, dashes, draped_strip, farm_machine, round_bales, straight_strips
 from scenegen.worlds.seeding import child_rngs
 from scenegen.worlds.terrain import Terrain, carve_pond, make_terrain
@@ -72,7 +74,7 @@ def road_path(rng: np.random.Generator, half: float) -> np.ndarray:
 
 def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     r = child_rngs(rng, ("environment", "materials", "terrain", "road", "farms", "ponds", "fields", "lines",
-                         "woods", "trees", "props", "poi", "ground", "power", "horizon", "paths", "park"))
+                         "woods", "trees", "props", "poi", "ground", "power", "horizon", "paths", "park", "site"))
     sun, sky, weather = draw_environment(r["environment"], cfg)
     lib = MaterialLibrary(r["materials"], weather)
     half = cfg.size_m / 2.0
@@ -84,15 +86,21 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     candidates: list[Candidate] = []
 
     landscape = choose_landscape(r["woods"], cfg.pasture_probability, cfg.woodland_probability,
-                                 cfg.parkland_probability, cfg.forest_probability)
+                                 cfg.parkland_probability, cfg.forest_probability, cfg.construction_probability)
     survey = landscape in SURVEY_LANDSCAPES
+    construction = landscape == "construction"
 
     # ---- road and farm yards (2-D first: the ponds must avoid them, and carve before anything is draped)
     road = road_path(r["road"], half)
     road_line = LineString(road)
-    yards = _yards(r["farms"], cfg, road_line, half, terrain, survey)
+    yards = [] if construction else _yards(r["farms"], cfg, road_line, half, terrain, survey)
     plans = [plan_farmstead(r["farms"], y) for y in yards]
     blocked = [road_line.buffer(ROAD_WIDTH_M), *[y.buffer(4.0) for y in yards]]
+    # a site reshapes the terrain (heaps, a graded pad) before ponds are dug and anything is draped
+    site: SitePlan | None = plan_site(r["site"], terrain, half, road_line.buffer(ROAD_WIDTH_M + 6.0)) \
+        if construction else None
+    if site is not None:
+        blocked += site.earthworks()
 
     ponds = []
     n_ponds = int(r["ponds"].integers(cfg.ponds[0], cfg.ponds[1] + 1))
@@ -125,6 +133,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         access = LineString([nearest, c]).difference(yard)
         if access.geom_type == "LineString" and access.length > 5:
             tracks.append(np.asarray(access.coords))
+    if site is not None:               # the site's own haul roads replace the farm tracks across it
+        tracks = lines_outside(tracks, site.outline)
     blocked.append(shapely.unary_union([LineString(t).buffer(TRACK_WIDTH_M) for t in tracks]))
 
     qx, qy = terrain.quad_centres()
@@ -132,8 +142,11 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     for yard in yards:
         ybx0, yby0, ybx1, yby1 = yard.bounds
         yard_mask |= (qx >= ybx0) & (qx < ybx1) & (qy >= yby0) & (qy < yby1)
+    # the site lays its own ground (add_site); fields and woods stay outside it
+    site_mask = shapely.contains_xy(site.outline, qx, qy) if site is not None else np.zeros_like(yard_mask)
     woodland_share = float(r["woods"].uniform(*WOODLAND_SHARE.get(landscape, cfg.woodland_fraction)))
-    free = [i for i, p in enumerate(pieces) if not any(box(*p).intersects(y) for y in yards)]
+    free = [i for i, p in enumerate(pieces) if not any(box(*p).intersects(y) for y in yards)
+            and (site is None or not box(*p).intersects(site.outline))]
     n_woods = min(len(free), max(1, int(round(woodland_share * len(pieces)))))
     wooded = set(int(i) for i in r["woods"].choice(free, size=n_woods, replace=False)) if free else set()
     crops: dict[int, str] = {}
@@ -141,7 +154,9 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     trees = []
     for i, rect in enumerate(pieces):
         x0, y0, x1, y1 = rect
-        mask = (qx >= x0) & (qx < x1) & (qy >= y0) & (qy < y1) & ~yard_mask
+        mask = (qx >= x0) & (qx < x1) & (qy >= y0) & (qy < y1) & ~yard_mask & ~site_mask
+        if site is not None and not mask.any():
+            continue
         if i in wooded:
             floor = lib.pick("forest_floor", r["fields"], 2)
             piece = terrain.piece(mask, lib.get(floor).tile_m)
@@ -183,6 +198,11 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         features = add_parkland(asm, lib, r["park"], terrain, [pieces[i] for i in grass_fields], blocked)
         blocked += features.blocked
         trees += features.trees
+        candidates += features.candidates
+    if site is not None:
+        features = add_site(asm, lib, r["site"], terrain, variation, site, road_line)
+        blocked += [site.outline, *features.blocked]
+        tracks += features.haul_roads
         candidates += features.candidates
     blocked_all = shapely.unary_union(blocked)
     shapely.prepare(blocked_all)
@@ -226,14 +246,14 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         candidates.append(Candidate("landmark", tuple(landmark), "old tree"))
     # the point of interest, now that every candidate is known; trees far from it get less detail
     poi = choose_poi(r["poi"], candidates, POI_REACH_M, r["poi"].uniform(-40.0, 40.0, 2),
-                     SURVEY_KIND_WEIGHTS if survey else KIND_WEIGHTS)
+                     SITE_KIND_WEIGHTS if construction else SURVEY_KIND_WEIGHTS if survey else KIND_WEIGHTS)
     tree_xy, tree_kinds, tree_age, tree_detail = join(trees)
     far = np.linalg.norm(tree_xy - np.asarray(poi.xy), axis=1) > LOD_DISTANCE_M
     tree_detail = np.where(far, np.minimum(tree_detail, INTERIOR_DETAIL), tree_detail)
     keep = np.all(np.abs(tree_xy) < half - 4.0, axis=1) & outside(blocked_all, tree_xy)
     add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep])
     for i, crop in crops.items():          # grass relief around the point of interest, where orbits fly low
-        if crop in ("meadow", "grass"):
+        if crop in ("meadow", "grass") and site is None:     # (a relief sheet would cover the site's own ground)
             add_grass_relief(asm, lib, r["ground"], terrain, pieces[i], field_info[i], np.asarray(poi.xy), RELIEF_RADIUS_M)
 
     # ---- bales on mown and harvested fields, machines at work, a power line along the road
