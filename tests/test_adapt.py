@@ -89,3 +89,26 @@ def test_a_stream_too_short_is_one_sentence(setup, tmp_path):
     with pytest.raises(UserError, match="does not exist"):
         run_adapt(_cfg(setup, tmp_path / "x", stream=str(tmp_path / "nothing")), log=lambda m: None)
     assert not np.any([p.name == "adapt.json" for p in tmp_path.rglob("*")])
+
+
+def test_the_first_update_can_wait_for_more_frames(setup, tmp_path):
+    import hashlib
+
+    from render.sequence import read_sequence
+    from scenegen.config import to_json
+    from train.adapt import fingerprint, run_adapt, update_points
+
+    seq = read_sequence(setup[1])
+    assert update_points(seq, 3) == [3, 6, 9]
+    assert update_points(seq, 3, 5) == [5, 8]                 # later updates keep every --every frames
+    with pytest.raises(UserError, match="first update after 10"):
+        update_points(seq, 3, 10)
+    with pytest.raises(UserError, match="--first-update 2"):
+        run_adapt(_cfg(setup, tmp_path / "bad", first_update=2), log=lambda m: None)
+    # the default leaves the fingerprint as it was before the setting existed: older adapt runs still resume
+    cfg = _cfg(setup, tmp_path / "old")
+    old = {k: v for k, v in to_json(cfg).items() if k not in ("out", "first_update")}
+    assert fingerprint(cfg) == hashlib.sha256(json.dumps(old, sort_keys=True).encode()).hexdigest()[:16]
+    assert fingerprint(_cfg(setup, tmp_path / "old", first_update=6)) != fingerprint(cfg)
+    doc = run_adapt(_cfg(setup, tmp_path / "late", first_update=6), log=lambda m: None)
+    assert [u["frames_seen"] for u in doc["updates"]] == [6]

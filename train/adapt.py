@@ -1,5 +1,5 @@
 """Self-improvement on a stream (`scenegen adapt`, the paper's future work): frames arrive in capture order; after
-every `every` frames the model is updated on the frames seen so far with the real frames' own signals (the
+every `every` frames (the first time after `first_update`) the model is updated on the frames seen so far with the real frames' own signals (the
 photometric objective; with "sfm", their reconstruction, made from the frames seen so far alone; with --data,
 synthetic batches beside them so that it does not forget), and the frames ahead (the next `horizon`, where they
 have ground truth) are scored before and after the update.
@@ -37,6 +37,7 @@ class AdaptConfig:
     stream: str = ""                  # a sequence folder, or photos / a video (imported into OUT/stream first)
     out: str = ""
     every: int = 8                    # frames between updates
+    first_update: int = 0             # frames seen before the first update (0: `every`)
     horizon: int = 0                  # frames ahead scored after each update (0: `every`)
     steps: int = 50                   # training steps per update
     batch_size: int = 4
@@ -55,7 +56,10 @@ HELP_TEXTS = {
               "where the frames ahead are to be scored), or a folder of photos or a video file (imported into "
               "OUT/stream)",
     "out": "writes OUT/adapt.json, OUT/updates/update-<k>/ (each update's run) and OUT/seen/",
-    "every": "frames between updates", "horizon": "frames ahead scored before and after each update (0: --every)",
+    "every": "frames between updates",
+    "first_update": "frames seen before the first update (0: --every): a first reconstruction of more photos "
+                    "supervises better",
+    "horizon": "frames ahead scored before and after each update (0: --every)",
     "steps": "training steps of each update",
     "real_supervision": "the stream's signals: photometric (always) and sfm (the seen frames' own reconstruction)",
     "supervision": "none, or depth (the synthetic --data keeps its depth loss)",
@@ -71,6 +75,8 @@ def check(cfg: AdaptConfig) -> None:
             raise UserError(f"--{name} is required")
     if cfg.every < 3 or cfg.steps < 1 or cfg.batch_size < 1 or cfg.horizon < 0:
         raise UserError("--every must be at least 3 frames, --steps and --batch-size at least 1, --horizon 0 or more")
+    if cfg.first_update and cfg.first_update < 3:
+        raise UserError(f"--first-update {cfg.first_update} must be 0 (= --every) or at least 3 frames")
     unknown = sorted(set(cfg.real_supervision) - set(SIGNALS))
     if unknown:
         raise UserError(f"--real-supervision {' '.join(unknown)} is not one of {', '.join(SIGNALS)}")
@@ -99,12 +105,14 @@ def stream_sequence(stream: str, out: Path, log=print) -> Path:
     return import_real(src, ImportConfig(out=str(imported)), log)
 
 
-def update_points(seq: Sequence, every: int) -> list[int]:
-    """The numbers of frames seen at each update: every, 2 every, ... while frames remain ahead."""
-    points = list(range(every, len(seq), every))
+def update_points(seq: Sequence, every: int, first: int = 0) -> list[int]:
+    """The numbers of frames seen at each update: first (default every), then every more, ... while frames remain
+    ahead."""
+    first = first or every
+    points = list(range(first, len(seq), every))
     if not points:
-        raise UserError(f"the stream {seq.folder} has {len(seq)} frames: too short to learn from with --every {every} "
-                        f"(it needs more than {every} frames, some to learn from and some ahead to score)")
+        raise UserError(f"the stream {seq.folder} has {len(seq)} frames: too short to learn from with a first update "
+                        f"after {first} (it needs more than {first} frames, some to learn from and some ahead to score)")
     return points
 
 
@@ -112,6 +120,8 @@ def fingerprint(cfg: AdaptConfig) -> str:
     """What decides the results (not where they go): a finished update is kept only for the same settings."""
     d = to_json(cfg)
     d.pop("out")
+    if not d.get("first_update"):      # the default: runs from before the setting existed resume
+        d.pop("first_update", None)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -173,7 +183,7 @@ def run_adapt(cfg: AdaptConfig, log=print, stop_after: int | None = None) -> dic
     load_checkpoint(cfg.checkpoint)      # a missing or corrupt checkpoint: one sentence before anything is written
     out = Path(cfg.out)
     seq = read_sequence(stream_sequence(cfg.stream, out, log))
-    points = update_points(seq, cfg.every)
+    points = update_points(seq, cfg.every, cfg.first_update)
     doc_path = out / ADAPT_FILE
     doc = {"config": to_json(cfg), "fingerprint": fingerprint(cfg), "stream": str(seq.folder), "frames": len(seq),
            "metric": "delta_1.25 (median-scaled) on the frames ahead", "updates": []}
