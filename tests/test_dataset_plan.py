@@ -184,3 +184,17 @@ def test_ray_cluster_too_small_for_one_task_is_refused_before_writing(tmp_path, 
     err = capsys.readouterr().err.strip()
     assert "has 512 CPUs" in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_group_meters_its_own_sequences_and_other_plans_keep_their_hash():
+    plain = _plan()
+    groups = [{"scene": "rural", "trajectory": "orbit", "count": 6, "render": {"metering_lightness": 54.9}},
+              {"scene": "urban", "trajectory": "flyover", "count": 4}]
+    metered = _plan(groups=groups, render={"resolution": "64x64", "metering_lightness": 31.7})
+    lightness = {t.group: t.render["metering_lightness"] for t in plan_tasks(metered)}
+    assert lightness == {"rural-orbit": 54.9, "urban-flyover": 31.7}       # the group's, else the plan's
+    assert all(t.render["resolution"] == "64x64" for t in plan_tasks(metered))
+    assert "render" not in plain.to_json()["groups"][0]                    # no render table: the hash as before
+    assert plain.hash() != _plan(groups=groups).hash()
+    with pytest.raises(UserError, match="'resolution' in the render table of .* cannot differ between groups"):
+        _plan(groups=[{**groups[0], "render": {"resolution": "32x32"}}])

@@ -247,3 +247,19 @@ def test_plan_header_names_how_each_real_folder_was_made(tmp_path):
     lines = import_commands([str(imported), str(planned), str(tmp_path / "missing")])
     assert lines[0] == f"  scenegen import-real photos/site --resolution 512x384 --out {imported}"
     assert lines[1].startswith(f"  {planned}: 2 photos of photos/a,") and len(lines) == 2
+
+
+def test_a_mixture_meters_each_targets_worlds_to_its_own_photos():
+    oblique = {"aspect": 4 / 3, "hfov_deg": 71.0, "height_m": [50.0, 80.0, 95.0], "pitch_deg": [17.0, 30.0, 41.0],
+               "colour": {"mean_L": 54.93}}
+    nadir = {"aspect": 4 / 3, "hfov_deg": 69.0, "height_m": [39.0, 49.0, 51.0], "pitch_deg": [79.0, 83.0, 88.0],
+             "colour": {"mean_L": 31.72}}
+    pooled = {"aspect": 4 / 3, "hfov_deg": 70.0, "depth_max_m": 1000.0, "colour": {"mean_L": 39.6}}
+    base = {"seeds": [0, 7], "frames": 4, "render": {"resolution": "192x96"},
+            "groups": [{"scene": "rural", "trajectory": "forward", "count": 4}]}
+    doc = mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base, match_brightness=True)
+    assert "metering_lightness" not in doc["render"]              # not the union's brightness: two sites'
+    lightness = {t.group: t.render["metering_lightness"] for t in plan_tasks(parse_plan(doc, "the mixture plan"))}
+    assert lightness == {"lewis-rural-forward": 54.9, "caliterra-rural-forward": 31.7}
+    plain = mixture_plan([("lewis", oblique), ("caliterra", nadir)], pooled, base)
+    assert all("render" not in g for g in plain["groups"])

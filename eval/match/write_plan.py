@@ -103,6 +103,13 @@ def flight_envelope(target: dict) -> dict:
     return flight
 
 
+def metering_lightness(target: dict) -> float:
+    """The photos' mean CIE L*, to meter the target's frames to (--match-brightness)."""
+    if not (target.get("colour") or {}).get("mean_L"):
+        raise UserError("--match-brightness: the brightness of the photos could not be measured")
+    return round(float(target["colour"]["mean_L"]), 1)
+
+
 def matched_plan(target: dict, base: dict | None = None, resolution: str = "", name: str = "",
                  camera_only: bool = False, match_brightness: bool = False) -> dict:
     """The plan document (a TOML-ready dict) for the target, keeping base's groups, seeds, frames and split
@@ -117,9 +124,7 @@ def matched_plan(target: dict, base: dict | None = None, resolution: str = "", n
     for key in ("focal_mm", "sensor_mm", "camera", "flight_preset"):   # the measured camera and envelope decide
         render.pop(key, None)
     if match_brightness:
-        if not (target.get("colour") or {}).get("mean_L"):
-            raise UserError("--match-brightness: the brightness of the photos could not be measured")
-        render["metering_lightness"] = round(float(target["colour"]["mean_L"]), 1)
+        render["metering_lightness"] = metering_lightness(target)
     if target.get("distortion"):
         d = target["distortion"]
         render["distortion"] = [float(d[k]) for k in ("k1", "k2", "p1", "p2")] if isinstance(d, dict) else list(d)
@@ -152,19 +157,24 @@ def mixture_plan(targets: list[tuple[str, dict]], pooled: dict, base: dict | Non
     target (a field-of-view range covering every one), and each of the base's groups is split between the targets
     (its count shared out by shares, equal by default) as groups named "<label>-<group>" that carry that target's
     [flight] envelope. A single envelope over the union of oblique and nadir targets flies most worlds between
-    them, at pitches neither target has (issue 15: such a model drew a ramp on nadir photos)."""
+    them, at pitches neither target has (issue 15: such a model drew a ramp on nadir photos). match_brightness:
+    each target's groups are metered to that target's photos (a group's render table), not to the union, whose
+    brightness is two sites' (BENCHMARKS.md: one brightness for both sites moves every realism figure the wrong way)."""
     shares = shares or [1.0] * len(targets)
     if len(shares) != len(targets) or min(shares) <= 0:
         raise UserError(f"--shares takes one positive number per target ({len(targets)}), got {shares}")
-    plan = matched_plan(pooled, base, resolution, name, camera_only=True, match_brightness=match_brightness)
+    plan = matched_plan(pooled, base, resolution, name, camera_only=True)
     counts = [shared_out(group["count"], shares) for group in plan["groups"]]
     groups, renamed = [], {}
     for k, (label, target) in enumerate(targets):
         envelope = flight_envelope(target)
+        tone = {"metering_lightness": metering_lightness(target)} if match_brightness else {}
         for group, split in zip(plan["groups"], counts):
             if split[k]:
                 own = group.get("name", f"{group['scene']}-{group['trajectory']}")
-                groups.append({**group, "name": f"{label}-{own}", "count": split[k], "flight": envelope})
+                render = {**group.get("render", {}), **tone}
+                groups.append({**group, "name": f"{label}-{own}", "count": split[k], "flight": envelope,
+                               **({"render": render} if render else {})})
                 renamed.setdefault(own, []).append(f"{label}-{own}")
     plan["groups"] = groups
     if "variants" in plan:                       # a variant of a base group covers that group's every share

@@ -27,10 +27,15 @@ PER_SEQUENCE_KEYS = ("scene", "trajectory", "frames", "seed", "out", "world", "f
 # [render] keys a plan may give as a range [low, high]: each world draws its own value from its seed (a camera
 # randomised over the range; scenegen/dataset/tasks.py draws it).
 RANGE_RENDER_KEYS = {"hfov_deg": (1.0, 170.0)}
+# [render] keys a group may set for its own sequences (its `render` table): the camera chain's tone and noise, so
+# that in a plan for several targets each target's worlds are metered and exposed like its own photos; the size,
+# camera and depth range stay the plan's, which every sequence of a dataset shares.
+GROUP_RENDER_KEYS = ("metering_lightness", "exposure", "auto_exposure", "auto_white_balance", "vignetting",
+                     "sensor_noise", "iso", "jpeg_quality")
 _NAME = re.compile(r"[a-z0-9][a-z0-9_-]*")
 
 _TOP_KEYS = ("name", "seeds", "frames", "render", "world", "flight", "groups", "split", "variants", "resources")
-_GROUP_KEYS = ("name", "scene", "trajectory", "count", "frames", "world", "flight")
+_GROUP_KEYS = ("name", "scene", "trajectory", "count", "frames", "world", "flight", "render")
 _SPLIT_KEYS = SPLITS + ("seed",)
 _RESOURCE_KEYS = ("cpus", "memory_gb")
 CHANGE_KEYS = ("sun_elevation_deg", "sun_azimuth_deg", "sky", "haze_distance_m", "rain", "remove_buildings")
@@ -48,6 +53,14 @@ class Group:
     frames: int
     world: dict = field(default_factory=dict)     # [world] overrides: the plan's, then the group's
     flight: dict = field(default_factory=dict)
+    render: dict = field(default_factory=dict)    # the group's own GROUP_RENDER_KEYS, over the plan's [render]
+
+    def to_json(self) -> dict:
+        """As stored in the plan's hash: without an empty render table, so that plans without one keep their hash."""
+        d = asdict(self)
+        if not d["render"]:
+            d.pop("render")
+        return d
 
 
 @dataclass(frozen=True)
@@ -85,7 +98,7 @@ class Plan:
     def to_json(self) -> dict:
         return {
             "name": self.name, "seeds": list(self.seeds), "render": self.render,
-            "groups": [asdict(g) for g in self.groups],
+            "groups": [g.to_json() for g in self.groups],
             "split": dict(self.split), "split_seed": self.split_seed,
             "variants": [asdict(v) | {"of": list(v.of)} for v in self.variants],
             "resources": asdict(self.resources),
@@ -162,8 +175,13 @@ def _groups(raw, frames: int, world: dict, flight: dict, where: str) -> list[Gro
         g_world = world | _table(table.get("world", {}), f"[world] of {here}")
         g_flight = flight | _table(table.get("flight", {}), f"[flight] of {here}")
         _checked_tables(g_world, g_flight, here)
+        g_render = dict(_table(table.get("render", {}), f"[render] of {here}"))
+        for key in g_render:
+            if key not in GROUP_RENDER_KEYS:
+                raise UserError(f"{key!r} in the render table of {here} cannot differ between groups; a group may "
+                                f"set {', '.join(GROUP_RENDER_KEYS)} (the rest goes in the plan's [render])")
         groups.append(Group(name, scene, trajectory, _int(table["count"], "count", here, 1),
-                            _int(table.get("frames", frames), "frames", here, 1), g_world, g_flight))
+                            _int(table.get("frames", frames), "frames", here, 1), g_world, g_flight, g_render))
     names = [g.name for g in groups]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:

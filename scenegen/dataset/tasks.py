@@ -29,7 +29,7 @@ class Task:
     seed: int
     frames: int
     split: str
-    render: dict                       # the plan's shared RenderConfig settings
+    render: dict                       # RenderConfig settings: the plan's [render], then the group's own
     world: dict                        # WorldConfig settings: the plan's and group's, then the variant's
     flight: dict
     variant: str | None = None
@@ -82,7 +82,7 @@ def plan_tasks(plan: Plan) -> list[Task]:
         for _ in range(g.count):
             seed = plan.seeds[0] + k
             bases[g.name].append(Task(f"{g.name}-{seed:06d}", g.name, g.scene, g.trajectory, seed, g.frames,
-                                      splits[k], drawn_render(plan.render, seed), g.world, g.flight))
+                                      splits[k], drawn_render(plan.render | g.render, seed), g.world, g.flight))
             k += 1
     tasks = [t for g in plan.groups for t in bases[g.name]]
     for v in plan.variants:
