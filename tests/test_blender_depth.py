@@ -96,15 +96,17 @@ def test_depth_agrees_with_an_embree_ray_cast_of_a_handmade_world():
     assert_depth_agrees_with_ray_cast(spec, intr, look_at([70.0, -50.0, 45.0], [0.0, 5.0, 0.0]), "boxes on terrain")
 
 
-@pytest.mark.parametrize("kind, trajectory", [("rural", "orbit"), ("urban", "forward")])
-def test_depth_agrees_with_an_embree_ray_cast_of_a_generated_world(kind, trajectory):
+@pytest.mark.parametrize("kind, trajectory, landscape", [("rural", "orbit", None), ("urban", "forward", None),
+                                                         ("rural", "orbit", "construction")])
+def test_depth_agrees_with_an_embree_ray_cast_of_a_generated_world(kind, trajectory, landscape):
     from scenegen.trajectories import make_trajectory
     from scenegen.worlds import build_world
+    from scenegen.worlds.config import single_landscape
 
-    spec = build_world(kind, 1)
+    spec = build_world(kind, 1, single_landscape(landscape) if landscape else None)
     intr = Intrinsics.from_fov(70.0, 96, 64)
     pose = make_trajectory(trajectory, spec, intr, 3, 1).poses[2]
-    assert_depth_agrees_with_ray_cast(spec, intr, pose, f"{kind} {trajectory}")
+    assert_depth_agrees_with_ray_cast(spec, intr, pose, f"{kind} {trajectory} {landscape or ''}")
 
 
 def test_silhouettes_are_antialiased_in_rgb_but_depth_is_the_pixel_centre_hit():
