@@ -104,6 +104,8 @@ def test_a_construction_world_keeps_its_fields_woods_and_farms_outside_the_site(
                 assert not shapely.contains_xy(inner, centres[:, 0], centres[:, 1]).any(), o.name
             if o.category == "tree" and o.name.endswith("_trunks") and o.name.split("_")[1] not in SHRUBS:
                 assert not shapely.contains_xy(cover.buffer(-6.0), o.vertices[:, 0], o.vertices[:, 1]).any(), o.name
+        for path in spec.flight_paths:                         # forward flights and flyovers stay over the site
+            assert cover.buffer(25.0).contains(LineString(path)), seed
         assert spec.poi_kind in ("landmark", "point", "building")
         assert shapely.contains_xy(cover.buffer(20.0), *spec.poi[:2]), spec.poi
 

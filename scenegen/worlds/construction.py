@@ -165,7 +165,7 @@ def add_site(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, ter
     if plan.pad is not None:
         out.candidates.append(Candidate("point", tuple(np.asarray(plan.pad.centroid.coords[0])), "pad"))
     _haul_roads(asm, lib, rng, terrain, plan, road, heaps.buffer(3.0), out)
-    taken = [heaps.buffer(2.0), *out.blocked]
+    taken = [heaps.buffer(2.0), road.buffer(6.0), *out.blocked]
     inner = plan.outline.buffer(-8.0)
     _tyre_arcs(asm, lib, rng, terrain, inner, heaps)
     for _ in range(int(rng.integers(1, 5))):
@@ -238,10 +238,11 @@ def _haul_roads(asm, lib, rng, terrain: Terrain, plan: SitePlan, road: LineStrin
 
 
 def _tyre_arcs(asm, lib, rng, terrain: Terrain, region, heaps) -> None:
-    """Tyre marks where machines turned: arcs, often several side by side, on the earth and the grass."""
-    track = lib.pick("tyre_track", rng, 2)
+    """Tyre marks where machines turned: arcs of churned earth, often several side by side, on the earth and the
+    grass."""
+    track = lib.pick("spoil", rng, 2)
     ruts = []
-    for i in range(int(rng.integers(4, 13))):
+    for i in range(int(rng.integers(8, 21))):
         centre = _spot(rng, region, None, 0.0)
         if centre is None:
             continue

@@ -200,10 +200,9 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
         trees += features.trees
         candidates += features.candidates
     if site is not None:
-        features = add_site(asm, lib, r["site"], terrain, variation, site, road_line)
-        blocked += [site.outline, *features.blocked]
-        tracks += features.haul_roads
-        candidates += features.candidates
+        site_features = add_site(asm, lib, r["site"], terrain, variation, site, road_line)
+        blocked += [site.outline, *site_features.blocked]
+        candidates += site_features.candidates
     blocked_all = shapely.unary_union(blocked)
     shapely.prepare(blocked_all)
 
@@ -280,6 +279,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
 
     add_horizon(asm, lib, r["horizon"], terrain, cfg.size_m, "rural")
     flight_paths = [road[:: max(len(road) // 60, 1)] if len(road) > 2 else road] + tracks
+    if site is not None and site_features.haul_roads:    # a survey of a site flies over the site: along its roads
+        flight_paths = site_features.haul_roads
     return finish_world("rural", asm, lib, terrain, cfg, sun, sky, weather, np.asarray(poi.xy), flight_paths, poi.kind)
 
 
