@@ -66,10 +66,11 @@ KINDS: dict[str, MaterialKind] = {
     "courtyard": MaterialKind("noise", (0.55, 0.54, 0.52), (0.42, 0.42, 0.40), 8.0, 0.85, params={"cells": 12, "contrast": 0.8}, wet=True),
     "sand": MaterialKind("noise", (0.74, 0.64, 0.48), (0.60, 0.50, 0.36), 6.0, 0.95, params={"cells": 14, "contrast": 1.1}),
     # a construction site (scenegen.worlds.construction): graded earth greyer than a field's soil (the caliterra
-    # survey's ground has a chroma of about 7), compacted haul roads paler than it, darker loose spoil
-    "site_earth": MaterialKind("noise", (0.47, 0.43, 0.37), (0.31, 0.28, 0.24), 12.0, 0.95, params={"cells": 6, "contrast": 1.2}, wet=True, tint=0.08, partner="site_grass"),
-    "site_grass": MaterialKind("noise", (0.36, 0.36, 0.27), (0.26, 0.27, 0.19), 10.0, 0.9, params={"cells": 5, "contrast": 1.1}, tint=0.08),
-    "haul_road": MaterialKind("noise", (0.56, 0.52, 0.46), (0.42, 0.39, 0.34), 10.0, 0.95, params={"cells": 5, "contrast": 1.3}, wet=True, tint=0.06, partner="site_earth"),
+    # survey's ground has a chroma of about 7), compacted haul roads paler than it, darker loose spoil; their noise
+    # varies at 1-2 m (what a pixel of the training scale still sees) over large tiles (no visible repetition)
+    "site_earth": MaterialKind("noise", (0.47, 0.43, 0.37), (0.31, 0.28, 0.24), 30.0, 0.95, params={"cells": 15, "contrast": 1.2}, wet=True, tint=0.08, partner="site_grass"),
+    "site_grass": MaterialKind("noise", (0.36, 0.36, 0.27), (0.26, 0.27, 0.19), 30.0, 0.9, params={"cells": 15, "contrast": 1.1}, tint=0.08),
+    "haul_road": MaterialKind("noise", (0.56, 0.52, 0.46), (0.42, 0.39, 0.34), 20.0, 0.95, params={"cells": 10, "contrast": 1.3}, wet=True, tint=0.06, partner="site_earth"),
     "spoil": MaterialKind("noise", (0.40, 0.35, 0.29), (0.28, 0.25, 0.21), 5.0, 0.95, params={"cells": 16, "contrast": 1.4}, wet=True, tint=0.08, partner="site_earth"),
     "water": MaterialKind("water", (0.10, 0.20, 0.22), (0.20, 0.32, 0.33), 8.0, 0.05, params={"ripples": 6}, tint=0.06),
     "pool_water": MaterialKind("water", (0.20, 0.55, 0.65), (0.35, 0.70, 0.78), 3.0, 0.05, params={"ripples": 4}, tint=0.05),
