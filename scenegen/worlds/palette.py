@@ -68,9 +68,9 @@ KINDS: dict[str, MaterialKind] = {
     # a construction site (scenegen.worlds.construction): graded earth greyer than a field's soil (the caliterra
     # survey's ground has a chroma of about 7), compacted haul roads paler than it, darker loose spoil; their noise
     # varies at 1-2 m (what a pixel of the training scale still sees) over large tiles (no visible repetition)
-    "site_earth": MaterialKind("noise", (0.47, 0.43, 0.37), (0.31, 0.28, 0.24), 30.0, 0.95, params={"cells": 15, "contrast": 1.2}, wet=True, tint=0.08, partner="site_grass"),
+    "site_earth": MaterialKind("noise", (0.41, 0.37, 0.32), (0.26, 0.235, 0.205), 30.0, 0.95, params={"cells": 15, "contrast": 1.2}, wet=True, tint=0.08, partner="site_grass"),
     "site_grass": MaterialKind("noise", (0.36, 0.36, 0.27), (0.26, 0.27, 0.19), 30.0, 0.9, params={"cells": 15, "contrast": 1.1}, tint=0.08),
-    "haul_road": MaterialKind("noise", (0.56, 0.52, 0.46), (0.42, 0.39, 0.34), 20.0, 0.95, params={"cells": 10, "contrast": 1.3}, wet=True, tint=0.06, partner="site_earth"),
+    "haul_road": MaterialKind("noise", (0.66, 0.62, 0.55), (0.52, 0.49, 0.43), 20.0, 0.95, params={"cells": 10, "contrast": 1.3}, wet=True, tint=0.06, partner="site_earth"),
     "spoil": MaterialKind("noise", (0.40, 0.35, 0.29), (0.28, 0.25, 0.21), 5.0, 0.95, params={"cells": 16, "contrast": 1.4}, wet=True, tint=0.08, partner="site_earth"),
     "water": MaterialKind("water", (0.10, 0.20, 0.22), (0.20, 0.32, 0.33), 8.0, 0.05, params={"ripples": 6}, tint=0.06),
     "pool_water": MaterialKind("water", (0.20, 0.55, 0.65), (0.35, 0.70, 0.78), 3.0, 0.05, params={"ripples": 4}, tint=0.05),
