@@ -61,11 +61,11 @@ def test_heaps_rise_out_of_the_terrain_and_the_pad_is_graded_flat(seed):
     assert np.array_equal(terrain.z[far], before[far])        # nothing changes outside the site
 
 
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("seed", range(8))
 def test_what_stands_on_the_site_is_clear_of_the_heaps_and_the_roads(seed):
     terrain, _, road, plan, features, objects = _site(seed)
     heaps = shapely.unary_union([h.footprint() for h in plan.heaps])
-    roads = shapely.unary_union([LineString(r).buffer(3.0) for r in features.haul_roads])
+    roads = shapely.unary_union([LineString(r).buffer(3.0) for r in features.haul_roads] + [road.buffer(3.0)])
     assert features.haul_roads and roads.area > 0
     for obj in objects:
         if obj.category in ("prop", "vehicle"):

@@ -1,8 +1,8 @@
 """Self-improvement on a stream (`scenegen adapt`, the paper's future work): frames arrive in capture order; after
-every `every` frames (the first time after `first_update`) the model is updated on the frames seen so far with the real frames' own signals (the
-photometric objective; with "sfm", their reconstruction, made from the frames seen so far alone; with --data,
-synthetic batches beside them so that it does not forget), and the frames ahead (the next `horizon`, where they
-have ground truth) are scored before and after the update.
+every `every` frames (the first time after `first_update`) the model is updated on the frames seen so far with the
+real frames' own signals (the photometric objective; with "sfm", their reconstruction, made from the frames seen so
+far alone; with --data, synthetic batches beside them so that it does not forget), and the frames ahead (the next
+`horizon`, where they have ground truth) are scored before and after the update.
 
 Each update is a training run of its own (train/trainer.py) from the previous update's weights, in
 ``OUT/updates/update-<k>/``, on a sequence folder of the frames seen (``OUT/seen/update-<k>/``); ``OUT/adapt.json``

@@ -36,6 +36,7 @@ HAUL_WIDTH_M = (6.0, 10.0)
 # strips between the wheel ruts), 0 = the compacted, paler road
 HAUL_PROFILE = np.array([0.9, 0.45, 0.1, 0.0, 0.35, 0.15, 0.35, 0.0, 0.1, 0.45, 0.9])
 PIPE_LENGTH_M = 2.4
+BOX_REACH_M = 6.5                  # precast boxes stand up to this far beyond a pipe stack (centres 5 m, sides 2 m)
 LIFT_M = 0.06
 MACHINES = ("excavator", "excavator", "dump_truck", "bulldozer")
 SHRUBS = ("bush", "bush", "bush", "birch", "maple")
@@ -100,7 +101,7 @@ def plan_site(rng: np.random.Generator, terrain: Terrain, half: float, keep_clea
     xy = np.stack([vx, vy], -1)
     pad = _level_pad(rng, terrain, xy, outline, keep_clear) if rng.random() < 0.8 else None
     heaps: list[Heap] = []
-    lumps = NoiseField(rng, 2.0 * terrain.spacing * (terrain.shape[0] - 1), 6.0, octaves=2)
+    lumps = NoiseField(rng, 4.0 * half, 6.0, octaves=2)
     taken = [keep_clear] + ([pad.buffer(8.0)] if pad else [])
     wanted = int(rng.integers(*HEAPS))
     for _ in range(wanted * 8):
@@ -124,11 +125,13 @@ def _parcel(rng: np.random.Generator, terrain: Terrain, half: float) -> Polygon:
     """The site's land: one to three overlapping rectangles near the middle of the world, their edges on the
     terrain's grid lines (the quads of the site's ground then fill it exactly, without a staircase edge)."""
     parts = []
+    origin = (terrain.x0, terrain.y0)
     for k in range(int(rng.integers(1, 4))):
-        centre = rng.uniform(-60.0, 60.0, 2) if k == 0 else np.asarray(parts[0].centroid.coords[0]) + rng.uniform(-90, 90, 2)
+        first = np.asarray(parts[0].centroid.coords[0]) if parts else None
+        centre = rng.uniform(-60.0, 60.0, 2) if first is None else first + rng.uniform(-90, 90, 2)
         size = rng.uniform(*SITE_SIZE_M, 2)
-        lo = [snap(v, o, terrain.spacing) for v, o in zip(np.maximum(centre - size / 2, -half + 15.0), (terrain.x0, terrain.y0))]
-        hi = [snap(v, o, terrain.spacing) for v, o in zip(np.minimum(centre + size / 2, half - 15.0), (terrain.x0, terrain.y0))]
+        lo = [snap(v, o, terrain.spacing) for v, o in zip(np.maximum(centre - size / 2, -half + 15.0), origin)]
+        hi = [snap(v, o, terrain.spacing) for v, o in zip(np.minimum(centre + size / 2, half - 15.0), origin)]
         parts.append(box(*lo, *hi))
     return shapely.unary_union(parts)
 
@@ -263,7 +266,7 @@ def _pipe_stack(asm, lib, rng, terrain: Terrain, region, taken) -> Polygon | Non
     radius = float(rng.uniform(0.35, 0.75))
     pitch, row_pitch = 2 * radius + float(rng.uniform(0.05, 0.5)), PIPE_LENGTH_M + float(rng.uniform(0.4, 2.0))
     reach = 0.5 * np.hypot(count * pitch, rows * row_pitch) + 3.0
-    centre = _spot(rng, region, taken, reach)
+    centre = _spot(rng, region, taken, reach + BOX_REACH_M)          # the pipes and the boxes beside them
     if centre is None:
         return None
     angle = float(rng.uniform(0, np.pi))
@@ -277,13 +280,13 @@ def _pipe_stack(asm, lib, rng, terrain: Terrain, region, taken) -> Polygon | Non
     parts = [tubes(np.c_[ends[0], z], np.c_[ends[1], z], radius, radius, 12, lib.get(concrete).tile_m)]
     n_boxes = int(rng.integers(0, 7))
     if n_boxes:
-        xy = centre + (reach + rng.uniform(1.0, 5.0, (n_boxes, 1))) * _directions(rng, n_boxes)
+        xy = centre + (reach + rng.uniform(1.0, BOX_REACH_M - 1.5, (n_boxes, 1))) * _directions(rng, n_boxes)
         size = rng.uniform(1.2, 2.0, n_boxes)
         parts.append(boxes(np.c_[xy, terrain.height_at(xy) - 0.05],
                            np.c_[size, size, rng.uniform(0.8, 1.4, n_boxes)], rng.uniform(0, np.pi, n_boxes),
                            lib.get(concrete).tile_m))
     asm.add("prop", concrete, concat_parts(parts))
-    return Point(centre).buffer(reach + 6.0)
+    return Point(centre).buffer(reach + BOX_REACH_M)
 
 
 def _cabins(asm, lib, rng, terrain: Terrain, region, taken) -> Polygon | None:
