@@ -140,6 +140,32 @@ def test_rerun_renders_nothing(one_worker):
     assert stamps == {p: p.stat().st_mtime_ns for p in (root / "sequences").rglob("*") if p.is_file()}
 
 
+def test_every_sequence_records_its_code_and_a_rerun_names_those_of_other_code(one_worker, tmp_path):
+    import shutil
+
+    from scenegen.dataset.code_digest import code_digest
+
+    root, manifest, _ = one_worker
+    assert {e["code"] for e in manifest["sequences"]} == {code_digest()}
+    copy = tmp_path / "copy"
+    shutil.copytree(root, copy)
+    doc = json.loads((copy / MANIFEST).read_text())
+    doc["sequences"][0]["code"] = "0" * 64            # rendered by another checkout
+    del doc["sequences"][1]["code"]                    # rendered before datasets recorded it
+    (copy / MANIFEST).write_text(json.dumps(doc))
+    stamps = {p: p.stat().st_mtime_ns for p in (copy / "sequences").rglob("*") if p.is_file()}
+    lines = []
+    again = build_dataset(TINY, copy, workers=1, log=lines.append)
+    notes = [line for line in lines if "other code" in line]
+    assert len(notes) == 1 and "2 of 8 complete sequences" in notes[0]
+    assert doc["sequences"][0]["name"] in notes[0] and "nothing to do" in lines[-1]
+    assert _checksums(again) == _checksums(manifest)       # kept, not rendered again
+    assert stamps == {p: p.stat().st_mtime_ns for p in (copy / "sequences").rglob("*") if p.is_file()}
+    quiet = []
+    build_dataset(TINY, root, workers=1, log=quiet.append)
+    assert not [line for line in quiet if "other code" in line]
+
+
 def test_a_complete_dataset_is_read_while_another_run_holds_it(one_worker):
     from scenegen.atomic import folder_lock
 

@@ -21,6 +21,7 @@ from render.dataset.progress import Progress
 from render.sequence import INCOMPLETE_MARKER
 from scenegen.atomic import atomic_write_bytes, folder_lock
 from scenegen.config import build_dataclass
+from scenegen.dataset.code_digest import other_code_note
 from scenegen.dataset.manifest import MANIFEST, manifest_on_disk_is, new_manifest, read_manifest, write_manifest
 from scenegen.dataset.plan import PER_SEQUENCE_KEYS, Plan, load_plan
 from scenegen.dataset.tasks import SEQUENCES_DIR, Task, plan_tasks
@@ -221,6 +222,9 @@ def build_dataset(plan_path, out_dir, workers=None, ray_address=None, retries=2,
     plan, tasks, root, manifest, done, todo = checked_state(plan_path, out_dir)
     progress = Progress(len(tasks), sum(t.frames for t in tasks), log, len(done),
                         sum(t.frames for t in tasks if t.name in done))
+    note = other_code_note(manifest)
+    if note:
+        log(note)
     # The executor first: a Ray cluster that is not there, or too small for one task, stops the run here.
     executor = make_executor(root, plan, workers, ray_address, tasks_per_process) if todo else None
     if not todo and _written_as_planned(root, plan_path, manifest):

@@ -26,10 +26,12 @@ import time
 from pathlib import Path
 
 from scenegen.atomic import atomic_write_json
+from scenegen.dataset.code_digest import code_digest
 from scenegen.dataset.manifest import file_checksums
 from scenegen.dataset.tasks import Task
 from scenegen.errors import UserError
 from scenegen.lifetime import die_with_parent
+
 
 def worker_processes(root: Path) -> list[int]:
     """Process ids of the workers rendering into the dataset at root on this machine (Linux: from /proc)."""
@@ -45,11 +47,11 @@ def worker_processes(root: Path) -> list[int]:
 
 
 def sequence_result(folder: Path) -> dict:
-    """What the manifest records of a finished sequence folder."""
+    """What the manifest records of a finished sequence folder (and the code that rendered it)."""
     meta = json.loads((folder / "meta.json").read_text())
     cams = json.loads((folder / "cameras.json").read_text())
     return {"checksums": file_checksums(folder), "scene_hash": meta.get("scene_hash"),
-            "frames_written": len(cams.get("frames", []))}
+            "frames_written": len(cams.get("frames", [])), "code": code_digest()}
 
 
 def run_task(root: Path, task: Task) -> dict:
