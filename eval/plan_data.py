@@ -112,6 +112,7 @@ def ensure_sequences(plan: Plan, names: list[str], log=print) -> dict[str, Path]
 def ensure_datasets(plan: Plan, names: list[str], log=print) -> dict[str, Path]:
     """Render (or finish) the named datasets with `scenegen dataset`; returns name -> dataset folder."""
     from render.dataset import build_dataset
+    from scenegen.dataset.code_digest import other_code_note
 
     out = {}
     for name in names:
@@ -119,7 +120,9 @@ def ensure_datasets(plan: Plan, names: list[str], log=print) -> dict[str, Path]:
         if not entry.plan.is_file():
             raise UserError(f"plan dataset {name!r}: dataset plan {entry.plan} does not exist; fix [datasets.{name}] plan")
         log(f"dataset {name}: {entry.plan} -> {entry.path}")
-        build_dataset(entry.plan, entry.path, log=lambda m: None)
+        note = other_code_note(build_dataset(entry.plan, entry.path, log=lambda m: None))
+        if note:     # a model trained on it learns the worlds of that code, not of this checkout's
+            log(f"dataset {name}: {note.removeprefix('[dataset] ')}")
         out[name] = entry.path
     return out
 
