@@ -35,3 +35,25 @@ def test_sequences_of_other_code_and_the_note():
     assert other_code_note({"sequences": [{"name": "a", "complete": False}]}) is None
     note = other_code_note(manifest)         # none of them records this checkout's digest
     assert note.startswith("[dataset] note: 3 of 3 complete sequences (a, b ...) were rendered by other code")
+
+
+def test_the_report_says_when_its_dataset_holds_sequences_of_other_code(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    import render.dataset
+    from eval.plan import DatasetEntry
+    from eval.plan_data import ensure_datasets
+    from scenegen.dataset.code_digest import code_digest
+
+    (tmp_path / "plan.toml").write_text("")
+    entry = DatasetEntry("syn", tmp_path / "plan.toml", tmp_path / "syn")
+    plan = SimpleNamespace(datasets={"syn": entry})
+    rendered = {"sequences": [{"name": "a", "complete": True, "code": code_digest()}]}
+    monkeypatch.setattr(render.dataset, "build_dataset", lambda *args, **kw: rendered)
+    lines = []
+    assert ensure_datasets(plan, ["syn"], lines.append) == {"syn": entry.path}
+    assert not [line for line in lines if "other code" in line]
+    rendered["sequences"].append({"name": "b", "complete": True, "code": "old"})
+    lines = []
+    ensure_datasets(plan, ["syn"], lines.append)
+    assert lines[-1].startswith("dataset syn: note: 1 of 2 complete sequences (b) were rendered by other code")
