@@ -8,6 +8,7 @@ import re
 from pathlib import Path
 
 from eval.match.target import measure_target, open_target
+from eval.match.write_plan import WEATHER
 from scenegen.atomic import atomic_write_json
 from scenegen.errors import UserError
 
@@ -45,6 +46,9 @@ def add_arguments(parser) -> None:
                         help="the share of the rural worlds each landscape gets (woodland, pasture, parkland, forest, "
                              "construction; arable takes the rest), e.g. parkland=0.45 forest=0.15 for parkland "
                              "surveys, construction=0.8 for a construction site")
+    parser.add_argument("--weather", default=None, choices=list(WEATHER),
+                        help="the weather the photos were taken in: every world under it (default: the generator's "
+                             "mix, a quarter overcast and a tenth in rain; both real surveys here are sunny: clear)")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -111,10 +115,12 @@ def table(doc: dict) -> str:
 
 def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
                worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False,
-               mixture: bool = False, shares: list[float] | None = None, landscapes: list[str] | None = None) -> dict:
+               mixture: bool = False, shares: list[float] | None = None, landscapes: list[str] | None = None,
+               weather: str | None = None) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
-    from eval.match.write_plan import matched_plan, mixture_plan, parse_landscapes, with_landscapes, write_plan
+    from eval.match.write_plan import (matched_plan, mixture_plan, parse_landscapes, weather_settings,
+                                       with_landscapes, write_plan)
     from scenegen.config import load_toml
     from scenegen.dataset.plan import parse_plan
 
@@ -131,6 +137,7 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
     if mixture and camera_only:
         raise UserError("--mixture flies each target's own envelope and --camera-only keeps the base's: choose one")
     landscape_mix = parse_landscapes(landscapes) if landscapes else None
+    weather_world = weather_settings(weather) if weather else None
     base_raw = load_toml(base) if base else None
     if base_raw is not None:
         parse_plan(base_raw, f"plan {base}")            # a broken base is refused before any work
@@ -148,6 +155,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
     if landscape_mix:
         plan = with_landscapes(plan, landscape_mix)
+    if weather_world:
+        plan = with_landscapes(plan, weather_world)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
     header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
               *import_commands(real),
@@ -156,7 +165,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
               + (" --camera-only" if camera_only else "") + (" --match-brightness" if match_brightness else "")
               + (" --mixture" if mixture else "")
               + (" --shares " + " ".join(f"{v:g}" for v in shares) if shares else "")
-              + (" --landscapes " + " ".join(landscapes) if landscapes else ""),
+              + (" --landscapes " + " ".join(landscapes) if landscapes else "")
+              + (f" --weather {weather}" if weather else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
@@ -192,7 +202,7 @@ def run(args) -> int:
         raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
     doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds,
                      camera_only=args.camera_only, match_brightness=args.match_brightness, mixture=args.mixture,
-                     shares=args.shares, landscapes=args.landscapes)
+                     shares=args.shares, landscapes=args.landscapes, weather=args.weather)
     print(table(doc))
     for label, pair in doc.get("targets", {}).items():
         print(f"\n{label} (its share of the worlds):\n" + table(pair))

@@ -10,7 +10,8 @@ import pytest
 
 from eval.cli_match import import_commands, match_real, target_labels
 from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
-from eval.match.write_plan import matched_plan, mixture_plan, parse_landscapes, shared_out, training_size, with_landscapes
+from eval.match.write_plan import (matched_plan, mixture_plan, parse_landscapes, shared_out, training_size,
+                                   weather_settings, with_landscapes)
 from scenegen.camera import look_at
 from scenegen.config import load_toml
 from scenegen.dataset.plan import parse_plan
@@ -131,6 +132,30 @@ def test_landscapes_become_the_plans_world_probabilities():
                           (["forest=x"], "between"), (["parkland=0.7", "forest=0.4"], "more than 1")):
         with pytest.raises(UserError, match=fragment):
             parse_landscapes(bad)
+
+
+def test_weather_puts_every_world_under_the_photos_sky_and_keeps_its_land():
+    from scenegen.worlds import build_world
+    from scenegen.worlds.config import WorldConfig
+
+    base = {"seeds": [0, 8], "frames": 4, "groups": [{"scene": "rural", "trajectory": "forward", "count": 8}],
+            "world": {"overcast_probability": 0.5, "rain_probability": 0.3, "haze_probability": 0.4}}
+    plan = with_landscapes(matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, base), weather_settings("clear"))
+    assert plan["world"] == {"overcast_probability": 0.0, "rain_probability": 0.0, "haze_probability": 0.4}
+    tasks = plan_tasks(parse_plan(plan, "the written plan"))
+    skies = []
+    for seed in range(4):
+        small = {"size_m": 400.0, "rural_grid_m": 6.0}
+        mixed = build_world("rural", seed, WorldConfig(**{**base["world"], **small}))
+        clear = build_world("rural", seed, WorldConfig(**{**tasks[0].world, **small}))
+        assert clear.sky.kind == "clear" and not clear.weather.rain
+        skies.append(mixed.sky.kind)
+        assert [o.name for o in clear.objects] == [o.name for o in mixed.objects]       # the same land
+        assert all((a.vertices == b.vertices).all() for a, b in zip(clear.objects, mixed.objects))
+    assert "overcast" in skies                 # the mix had grey skies that the clear plan does not
+    assert weather_settings("overcast")["overcast_probability"] == 1.0
+    with pytest.raises(UserError, match="--weather fog is not one of clear, overcast, rain"):
+        weather_settings("fog")
 
 
 def test_bad_inputs_are_one_sentence(tmp_path):

@@ -211,6 +211,24 @@ def with_landscapes(plan: dict, probabilities: dict[str, float]) -> dict:
     return {**plan, "world": {**plan.get("world", {}), **probabilities}}
 
 
+# The [world] probabilities of each weather a survey was flown in (scenegen.worlds.environment draws every random
+# number whatever the branch, so a world keeps its land and flight under any of them). Haze stays the base's: a
+# clear day has some at a distance, as over the lewis horizon.
+WEATHER = {
+    "clear": {"overcast_probability": 0.0, "rain_probability": 0.0},
+    "overcast": {"overcast_probability": 1.0, "rain_probability": 0.0},
+    "rain": {"rain_probability": 1.0},
+}
+
+
+def weather_settings(weather: str) -> dict[str, float]:
+    """The [world] probabilities that put every world under the weather the photos were taken in (one of WEATHER),
+    instead of the generator's mix of a quarter overcast and a tenth in rain, which a one-day survey never shows."""
+    if weather not in WEATHER:
+        raise UserError(f"--weather {weather} is not one of {', '.join(WEATHER)}")
+    return WEATHER[weather]
+
+
 def write_plan(path: str | Path, plan: dict, header: list[str]) -> Path:
     """The plan as TOML (tomli-w) under a header of comment lines, written atomically."""
     import tomli_w
