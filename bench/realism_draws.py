@@ -14,6 +14,7 @@ Every draw holds each scene x trajectory kind of the pool as evenly as the pool 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -46,6 +47,12 @@ def stratified_order(folders: list[Path], seed: int) -> list[Path]:
             if q:
                 order.append(q.pop())
     return order
+
+
+def under_clear_sky(folder: Path) -> bool:
+    """True for a sequence rendered under a clear sky without rain (its meta.json's sky and weather)."""
+    meta = json.loads((folder / "meta.json").read_text())
+    return meta["sky"]["kind"] == "clear" and not meta["weather"]["rain"]
 
 
 def draws_of(order: list[Path], worlds: int, draws: int) -> list[list[Path]]:
@@ -84,11 +91,15 @@ def main() -> int:
     ap.add_argument("--pixels-per-radian", type=float, default=None,
                     help="compare at this angular scale (default: the coarsest of the inputs)")
     ap.add_argument("--shuffle-seed", type=int, default=0)
+    ap.add_argument("--clear-sky", action="store_true",
+                    help="draw only the pool's sequences under a clear sky without rain (the weather of a sunny survey)")
     ap.add_argument("--out", help="write every draw's realism figures to this JSON file")
     args = ap.parse_args()
     pool = [Path(p) for p in args.pool]
     if len(pool) == 1 and not (pool[0] / "cameras.json").is_file():
         pool = [p for p in pool[0].iterdir() if (p / "cameras.json").is_file()]
+    if args.clear_sky:
+        pool = [p for p in pool if under_clear_sky(p)]
     order = stratified_order(pool, args.shuffle_seed)
     crop = CropSettings(per_image=args.crops_per_image, pixels_per_radian=args.pixels_per_radian)
     settings = RealismSettings(crop=crop,
