@@ -153,10 +153,9 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness, shares)
     else:
         plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
-    if landscape_mix:
-        plan = with_landscapes(plan, landscape_mix)
-    if weather_world:
-        plan = with_landscapes(plan, weather_world)
+    world = {**(landscape_mix or {}), **(weather_world or {})}
+    if world:
+        plan = with_landscapes(plan, world)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan
     header = [f"A dataset plan matched to {', '.join(real)} by `scenegen match-real` (eval/match/):",
               *import_commands(real),

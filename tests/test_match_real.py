@@ -143,9 +143,8 @@ def test_weather_puts_every_world_under_the_photos_sky_and_keeps_its_land():
     plan = with_landscapes(matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, base), weather_settings("clear"))
     assert plan["world"] == {"overcast_probability": 0.0, "rain_probability": 0.0, "haze_probability": 0.4}
     tasks = plan_tasks(parse_plan(plan, "the written plan"))
-    skies = []
+    skies, small = [], {"size_m": 400.0, "rural_grid_m": 6.0}
     for seed in range(4):
-        small = {"size_m": 400.0, "rural_grid_m": 6.0}
         mixed = build_world("rural", seed, WorldConfig(**{**base["world"], **small}))
         clear = build_world("rural", seed, WorldConfig(**{**tasks[0].world, **small}))
         assert clear.sky.kind == "clear" and not clear.weather.rain

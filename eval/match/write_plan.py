@@ -206,8 +206,8 @@ def parse_landscapes(items: list[str]) -> dict[str, float]:
 
 
 def with_landscapes(plan: dict, probabilities: dict[str, float]) -> dict:
-    """The plan with its [world] table drawing the rural landscapes at these probabilities (every landscape named,
-    so that none keeps the generator's default share)."""
+    """The plan with these [world] settings over its own: the rural landscapes' probabilities (parse_landscapes names
+    every landscape, so that none keeps the generator's default share) or a weather's (weather_settings)."""
     return {**plan, "world": {**plan.get("world", {}), **probabilities}}
 
 
