@@ -14,7 +14,6 @@ Every draw holds each scene x trajectory kind of the pool as evenly as the pool 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -25,6 +24,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from eval.realism.classifier import ClassifierSettings  # noqa: E402
 from eval.realism.crops import CropSettings  # noqa: E402
+from eval.realism.inputs import sequence_folders, under_clear_sky  # noqa: E402
 from eval.realism.measure import RealismSettings, measure_realism  # noqa: E402
 from scenegen.atomic import atomic_write_json  # noqa: E402
 from scenegen.errors import UserError  # noqa: E402
@@ -47,12 +47,6 @@ def stratified_order(folders: list[Path], seed: int) -> list[Path]:
             if q:
                 order.append(q.pop())
     return order
-
-
-def under_clear_sky(folder: Path) -> bool:
-    """True for a sequence rendered under a clear sky without rain (its meta.json's sky and weather)."""
-    meta = json.loads((folder / "meta.json").read_text())
-    return meta["sky"]["kind"] == "clear" and not meta["weather"]["rain"]
 
 
 def draws_of(order: list[Path], worlds: int, draws: int) -> list[list[Path]]:
@@ -95,9 +89,7 @@ def main() -> int:
                     help="draw only the pool's sequences under a clear sky without rain (the weather of a sunny survey)")
     ap.add_argument("--out", help="write every draw's realism figures to this JSON file")
     args = ap.parse_args()
-    pool = [Path(p) for p in args.pool]
-    if len(pool) == 1 and not (pool[0] / "cameras.json").is_file():
-        pool = [p for p in pool[0].iterdir() if (p / "cameras.json").is_file()]
+    pool = sequence_folders(args.pool)
     if args.clear_sky:
         pool = [p for p in pool if under_clear_sky(p)]
     order = stratified_order(pool, args.shuffle_seed)

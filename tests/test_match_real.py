@@ -141,13 +141,15 @@ def test_weather_puts_every_world_under_the_photos_sky_and_keeps_its_land():
     base = {"seeds": [0, 8], "frames": 4, "groups": [{"scene": "rural", "trajectory": "forward", "count": 8}],
             "world": {"overcast_probability": 0.5, "rain_probability": 0.3, "haze_probability": 0.4}}
     plan = with_landscapes(matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0}, base), weather_settings("clear"))
-    assert plan["world"] == {"overcast_probability": 0.0, "rain_probability": 0.0, "haze_probability": 0.4}
+    assert plan["world"] == {"overcast_probability": 0.0, "rain_probability": 0.0, "haze_probability": 1.0,
+                             "haze_distance_m": [5000.0, 13000.0]}
     tasks = plan_tasks(parse_plan(plan, "the written plan"))
     skies, small = [], {"size_m": 400.0, "rural_grid_m": 6.0}
     for seed in range(4):
         mixed = build_world("rural", seed, WorldConfig(**{**base["world"], **small}))
         clear = build_world("rural", seed, WorldConfig(**{**tasks[0].world, **small}))
         assert clear.sky.kind == "clear" and not clear.weather.rain
+        assert 5000.0 <= clear.weather.haze_distance_m <= 13000.0          # a clear day's light haze, every world
         skies.append(mixed.sky.kind)
         assert [o.name for o in clear.objects] == [o.name for o in mixed.objects]       # the same land
         assert all((a.vertices == b.vertices).all() for a, b in zip(clear.objects, mixed.objects))

@@ -211,22 +211,28 @@ def with_landscapes(plan: dict, probabilities: dict[str, float]) -> dict:
     return {**plan, "world": {**plan.get("world", {}), **probabilities}}
 
 
-# The [world] probabilities of each weather a survey was flown in (scenegen.worlds.environment draws every random
-# number whatever the branch, so a world keeps its land and flight under any of them). Haze stays the base's: a
-# clear day has some at a distance, as over the lewis horizon.
+# The [world] settings of each weather a survey was flown in (scenegen.worlds.environment draws every random number
+# whatever the branch, so a world keeps its land and flight under any of them). A clear day has haze at a distance,
+# but little: the WMO's "clear" visibility of 20-50 km is a haze distance (Koschmieder: visibility = 3.912 x the 1/e
+# distance) of 5-13 km, against the generator's 1.5-6 km (a hazy day). The lewis photos' own colour by distance
+# (bench/haze_profile.py on their SfM depth; BENCHMARKS.md, "Aerial perspective") lies between our worlds without
+# haze and with the generator's.
+CLEAR_DAY_HAZE_DISTANCE_M = [5000.0, 13000.0]
 WEATHER = {
-    "clear": {"overcast_probability": 0.0, "rain_probability": 0.0},
+    "clear": {"overcast_probability": 0.0, "rain_probability": 0.0, "haze_probability": 1.0,
+              "haze_distance_m": CLEAR_DAY_HAZE_DISTANCE_M},
     "overcast": {"overcast_probability": 1.0, "rain_probability": 0.0},
     "rain": {"rain_probability": 1.0},
 }
 
 
-def weather_settings(weather: str) -> dict[str, float]:
-    """The [world] probabilities that put every world under the weather the photos were taken in (one of WEATHER),
-    instead of the generator's mix of a quarter overcast and a tenth in rain, which a one-day survey never shows."""
+def weather_settings(weather: str) -> dict[str, object]:
+    """The [world] settings that put every world under the weather the photos were taken in (one of WEATHER), instead
+    of the generator's mix of a quarter overcast and a tenth in rain under a hazy sky, which a one-day survey never
+    shows."""
     if weather not in WEATHER:
         raise UserError(f"--weather {weather} is not one of {', '.join(WEATHER)}")
-    return WEATHER[weather]
+    return {key: (list(value) if isinstance(value, list) else value) for key, value in WEATHER[weather].items()}
 
 
 def write_plan(path: str | Path, plan: dict, header: list[str]) -> Path:

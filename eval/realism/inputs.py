@@ -72,3 +72,35 @@ def image_set(folders: list[str | Path], side: str) -> list[ImageRef]:
             raise UserError(f"{side} folder {folder} holds no images (.jpg, .png, .tif) and no cameras.json")
         refs += found
     return refs
+
+
+def _weather_of(folder: Path) -> dict:
+    try:
+        meta = json.loads((Path(folder) / "meta.json").read_text())
+        return {"sky": meta["sky"]["kind"], **meta["weather"]}
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise UserError(f"{Path(folder) / 'meta.json'} has no sky and weather ({exc}); is it a rendered "
+                        f"sequence?") from exc
+
+
+def under_clear_sky(folder: str | Path) -> bool:
+    """True for a rendered sequence under a clear sky without rain (its meta.json's sky and weather)."""
+    weather = _weather_of(folder)
+    return weather["sky"] == "clear" and not weather["rain"]
+
+
+def haze_distance_of(folder: str | Path) -> float:
+    """A rendered sequence's haze distance in metres (meta.json's weather; 0 = no haze)."""
+    return float(_weather_of(folder)["haze_distance_m"])
+
+
+def sequence_folders(paths: list[str | Path]) -> list[Path]:
+    """Sequence folders from paths that are each a sequence folder (cameras.json) or a folder of them."""
+    out = []
+    for p in map(Path, paths):
+        if not p.is_dir():
+            raise UserError(f"{p} is not a folder of sequences")
+        out += [p] if (p / "cameras.json").is_file() else sorted(q for q in p.iterdir() if (q / "cameras.json").is_file())
+    if not out:
+        raise UserError(f"no sequence folder (with cameras.json) in {' '.join(map(str, paths))}")
+    return out
