@@ -122,4 +122,6 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
             d["flight"].pop("climb_to_clear", None)
         if d["flight"].get("roll_deg") == [0.0, 0.0]:   # and one that flies level
             d["flight"].pop("roll_deg", None)
+        if d["world"].get("clear_sky_strength") == [1.0, 1.0]:     # and a sky of the calibrated brightness
+            d["world"].pop("clear_sky_strength", None)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

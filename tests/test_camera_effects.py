@@ -44,11 +44,15 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
         d.pop(key)
     d["flight"].pop("climb_to_clear")       # flight options added later, left off in the same way
     d["flight"].pop("roll_deg")
+    d["world"].pop("clear_sky_strength")     # and a world setting
     assert cfg.fingerprint() == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert RenderConfig(scene="urban", seed=3, vignetting=0.2).fingerprint() != cfg.fingerprint()
     climbing = RenderConfig(scene="urban", seed=3)
     climbing.flight.climb_to_clear = True
     assert climbing.fingerprint() != cfg.fingerprint()
+    brighter = RenderConfig(scene="urban", seed=3)
+    brighter.world.clear_sky_strength = [2.0, 2.0]
+    assert brighter.fingerprint() != cfg.fingerprint()
 
 
 def test_vignetting_darkens_the_corners_by_the_set_amount():

@@ -26,6 +26,7 @@ def test_defaults_are_sane():
     ({"size_m": 100.0}, "at least 400"),
     ({"height_cell_m": 3.0}, "(0, 2]"),
     ({"sun_elevation_deg": [10, 95]}, "within [0, 90]"),
+    ({"clear_sky_strength": [0.0, 1.0]}, "above 0"),
 ])
 def test_bad_settings_are_user_errors(values, fragment):
     with pytest.raises(UserError, match=fragment.replace("[", r"\[").replace("(", r"\(").replace("]", r"\]")):
@@ -56,6 +57,23 @@ def test_environment_varies_with_the_seed():
     assert any(w.haze_distance_m == 0 for *_, w in draws) and any(w.haze_distance_m > 0 for *_, w in draws)
     assert any(w.rain for *_, w in draws)
     assert np.ptp([s.elevation_deg for s, *_ in draws]) > 30
+
+
+def test_clear_sky_strength_scales_the_clear_sky_only_and_shifts_no_other_draw():
+    base = {"overcast_probability": 0.0, "rain_probability": 0.0}
+    default, brighter = WorldConfig(**base), WorldConfig(**base, clear_sky_strength=[2.0, 3.0])
+    strengths = []
+    for seed in range(20):
+        sun_a, sky_a, weather_a = draw_environment(np.random.default_rng(seed), default)
+        sun_b, sky_b, weather_b = draw_environment(np.random.default_rng(seed), brighter)
+        assert sky_a.strength == 1.0 and 2.0 <= sky_b.strength <= 3.0
+        assert (sun_a, weather_a, sky_a.turbidity) == (sun_b, weather_b, sky_b.turbidity)
+        strengths.append((sky_b.turbidity, sky_b.strength))
+    turbidity, strength = np.array(strengths).T
+    assert np.corrcoef(turbidity, strength)[0, 1] > 0.99           # a hazier sky is a brighter one
+    overcast = WorldConfig(overcast_probability=1.0, clear_sky_strength=[2.0, 3.0])
+    assert draw_environment(np.random.default_rng(0), overcast)[1] == draw_environment(
+        np.random.default_rng(0), WorldConfig(overcast_probability=1.0))[1]
 
 
 def test_rain_is_overcast_darker_and_wet():

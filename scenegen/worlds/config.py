@@ -32,6 +32,9 @@ class WorldConfig:
     haze_probability: float = 0.8
     rain_probability: float = 0.1
     haze_distance_m: list[float] = _range(1500.0, 6000.0)   # 1/e distance: visibility about 3x this
+    # a clear sky's brightness against the sun, times the calibrated default (render/blender/world.py: about a fifth of
+    # the light on level ground); drawn with the turbidity, since hazier air makes a brighter sky. More fills shadows.
+    clear_sky_strength: list[float] = _range(1.0, 1.0)
 
     # rural
     rural_relief_m: list[float] = _range(6.0, 35.0)      # peak-to-peak terrain height
@@ -68,6 +71,8 @@ class WorldConfig:
         if sum(getattr(self, name) for name in LANDSCAPE_PROBABILITIES) > 1.0 + 1e-9:
             raise UserError(f"world settings {' + '.join(LANDSCAPE_PROBABILITIES)} must not exceed 1 "
                             "(arable land takes what is left)")
+        if self.clear_sky_strength[0] <= 0.0:
+            raise UserError(f"world setting clear_sky_strength = {self.clear_sky_strength} must be above 0")
         if self.size_m < 400.0:
             raise UserError(f"world setting size_m = {self.size_m} is too small; use at least 400 m")
         if not 0.0 < self.height_cell_m <= 2.0:

@@ -33,7 +33,8 @@ def draw_environment(rng: np.random.Generator, cfg: WorldConfig) -> tuple[Sun, S
     elif overcast:
         sun_strength, sky_strength = 0.6 + 0.9 * strength_jitter, 0.6 + 0.3 * strength_jitter
     else:
-        sun_strength, sky_strength = 3.0 + 2.0 * strength_jitter, 1.0
+        low, high = cfg.clear_sky_strength
+        sun_strength, sky_strength = 3.0 + 2.0 * strength_jitter, low + (high - low) * float(turbidity)
     sun = Sun(azimuth_deg=azimuth, elevation_deg=elevation, strength=float(sun_strength), color=sun_color,
               angle_deg=3.0 if overcast else 0.53)
     grey = 0.45 if rain else 0.62
