@@ -53,7 +53,7 @@ def main() -> int:
         profiles[f"{name} ({len(folders)} sequences)"] = distance_profile(folders)
         if args.split_haze:
             hazy = [f for f in folders if haze_distance_of(f) > 0]
-            clear = [f for f in folders if haze_distance_of(f) == 0]
+            clear = [f for f in folders if f not in hazy]
             for label, part in (("hazy", hazy), ("no haze", clear)):
                 if part:
                     profiles[f"{name}, {label} ({len(part)})"] = distance_profile(part)

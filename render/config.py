@@ -22,6 +22,11 @@ ENGINES = ("cycles", "mitsuba")
 MIN_SIZE = 16
 
 _DEFAULT = RenderSettings()
+# (table, key, default) of [flight] and [world] settings added after sequences were rendered without them: left out of
+# the fingerprint at their defaults, so those sequences still resume (a flight that never climbs over rooftops, one
+# that flies level, a clear sky of the calibrated brightness).
+SETTINGS_ADDED_LATER = (("flight", "climb_to_clear", False), ("flight", "roll_deg", [0.0, 0.0]),
+                        ("world", "clear_sky_strength", [1.0, 1.0]))
 
 
 @dataclass
@@ -118,10 +123,7 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
         for f in fields(CameraOptions):      # effects left off keep the fingerprints of earlier renders
             if d.get(f.name) == f.default:
                 d.pop(f.name)
-        if not d["flight"].get("climb_to_clear"):    # likewise a flight that never climbs over rooftops
-            d["flight"].pop("climb_to_clear", None)
-        if d["flight"].get("roll_deg") == [0.0, 0.0]:   # and one that flies level
-            d["flight"].pop("roll_deg", None)
-        if d["world"].get("clear_sky_strength") == [1.0, 1.0]:     # and a sky of the calibrated brightness
-            d["world"].pop("clear_sky_strength", None)
+        for table, key, default in SETTINGS_ADDED_LATER:      # likewise settings added later, at their defaults
+            if d[table].get(key) == default:
+                d[table].pop(key)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

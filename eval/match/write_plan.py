@@ -13,6 +13,7 @@ height. Flights that the target's heights cannot carry over tall rooftops climb 
 
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
@@ -232,7 +233,7 @@ def weather_settings(weather: str) -> dict[str, object]:
     shows."""
     if weather not in WEATHER:
         raise UserError(f"--weather {weather} is not one of {', '.join(WEATHER)}")
-    return {key: (list(value) if isinstance(value, list) else value) for key, value in WEATHER[weather].items()}
+    return copy.deepcopy(WEATHER[weather])         # a plan built from it must not change WEATHER
 
 
 def write_plan(path: str | Path, plan: dict, header: list[str]) -> Path:

@@ -74,7 +74,7 @@ def image_set(folders: list[str | Path], side: str) -> list[ImageRef]:
     return refs
 
 
-def _weather_of(folder: Path) -> dict:
+def _weather_of(folder: str | Path) -> dict:
     try:
         meta = json.loads((Path(folder) / "meta.json").read_text())
         return {"sky": meta["sky"]["kind"], **meta["weather"]}
