@@ -26,7 +26,7 @@ _DEFAULT = RenderSettings()
 # the fingerprint at their defaults, so those sequences still resume (a flight that never climbs over rooftops, one
 # that flies level, a clear sky of the calibrated brightness).
 SETTINGS_ADDED_LATER = (("flight", "climb_to_clear", False), ("flight", "roll_deg", [0.0, 0.0]),
-                        ("world", "clear_sky_strength", [1.0, 1.0]))
+                        ("world", "clear_sky_strength", [1.0, 1.0]), ("world", "canopy_fill", False))
 
 
 @dataclass

@@ -44,7 +44,8 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
         d.pop(key)
     d["flight"].pop("climb_to_clear")       # flight options added later, left off in the same way
     d["flight"].pop("roll_deg")
-    d["world"].pop("clear_sky_strength")     # and a world setting
+    d["world"].pop("clear_sky_strength")     # and world settings
+    d["world"].pop("canopy_fill")
     assert cfg.fingerprint() == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert RenderConfig(scene="urban", seed=3, vignetting=0.2).fingerprint() != cfg.fingerprint()
     climbing = RenderConfig(scene="urban", seed=3)
@@ -53,6 +54,9 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
     brighter = RenderConfig(scene="urban", seed=3)
     brighter.world.clear_sky_strength = [2.0, 2.0]
     assert brighter.fingerprint() != cfg.fingerprint()
+    filled = RenderConfig(scene="urban", seed=3)
+    filled.world.canopy_fill = True
+    assert filled.fingerprint() != cfg.fingerprint()
 
 
 def test_vignetting_darkens_the_corners_by_the_set_amount():

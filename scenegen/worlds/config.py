@@ -47,6 +47,9 @@ class WorldConfig:
     parkland_probability: float = 0.0    # mown meadows in broadleaf woods: paths, avenues, lone trees, a riding ring
     forest_probability: float = 0.0      # a continuous canopy over three quarters or more, with clearings
     construction_probability: float = 0.0   # an earthworks site: bare earth, haul roads, spoil heaps, pipes, machines
+    # a lower storey of leaves under every wood's crowns (scenegen.worlds.canopy): the gaps between crowns show lit
+    # leaves instead of the dark floor, as woods in leaf do from the air. Draws no random number: a world keeps its land
+    canopy_fill: bool = False
     copses: list[int] = _range(4, 10)                    # small clusters of trees on meadows
     single_trees: list[int] = _range(20, 60)
 

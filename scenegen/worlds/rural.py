@@ -14,6 +14,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from scenegen.spec import SceneSpec
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.buildings import flat_surface
+from scenegen.worlds.canopy import add_canopy_fills
 from scenegen.worlds.config import WorldConfig
 from scenegen.worlds.construction import SitePlan, add_site, lines_outside, plan_site
 from scenegen.worlds.environment import draw_environment
@@ -251,6 +252,9 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     tree_detail = np.where(far, np.minimum(tree_detail, INTERIOR_DETAIL), tree_detail)
     keep = np.all(np.abs(tree_xy) < half - 4.0, axis=1) & outside(blocked_all, tree_xy)
     add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep])
+    if cfg.canopy_fill:
+        add_canopy_fills(asm, lib, terrain, [pieces[i] for i in sorted(wooded)], tree_xy[keep], tree_kinds[keep],
+                      tree_age[keep], blocked_all)
     for i, crop in crops.items():          # grass relief around the point of interest, where orbits fly low
         if crop in ("meadow", "grass") and site is None:     # (a relief sheet would cover the site's own ground)
             add_grass_relief(asm, lib, r["ground"], terrain, pieces[i], field_info[i], np.asarray(poi.xy), RELIEF_RADIUS_M)

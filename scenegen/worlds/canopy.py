@@ -1,0 +1,126 @@
+"""A wood's lower canopy: one leaf surface draped under the crowns of a woodlot's trees, so that the gaps between
+the crowns show leaves in sun and skylight, as a wood in leaf does from the air, instead of the dark forest floor.
+
+The crowns of scenegen.worlds.trees are clumps of leaf clusters; a wood of them seen from above is a heap of round
+clumps with black gaps between, where a real wood is one continuous canopy of many small crowns and a lower storey
+of leaves under them. The fill stands in for that lower storey: under each tree a shallow dome at about two thirds
+of its crown's height (the crowns' upper halves still rise out of it as the canopy's bumps), the domes of
+neighbours merge into one surface, and where no tree stands (the edge of the wood, a road, a clearing) it falls
+to the ground over a few metres, the wall of leaves a forest edge shows. No random numbers: the fill follows from
+the trees alone, so a world with it keeps every draw of the world without it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scenegen.worlds.assembly import Assembler
+from scenegen.worlds.layout import outside
+from scenegen.worlds.materials import MaterialLibrary
+from scenegen.worlds.shapes import Part
+from scenegen.worlds.terrain import Terrain
+from scenegen.worlds.trees import SPECIES
+from scenegen.worlds.vegetation import FOLIAGE_VARIANTS
+
+CELL_M = 1.5           # grid spacing of the fill (a crown is 6-20 m across)
+SKIRT_M = 3.0          # beyond the last crown the fill falls to the ground over this distance
+DOME_FALL = 0.35       # the dome falls this share of the crown's depth from its middle to the crown's rim
+MIN_LIFT_M = 0.05      # cells whose corners are all this close to the ground are left out (the floor shows)
+# how far up its crown (0 = the crown's base, 1 = the top) the fill stands under a tree of each form: conifers
+# narrow upwards, so their fill stays lower to leave the cones standing clear of it
+FILL_LEVEL = {"broadleaf": 0.6, "columnar": 0.5, "conifer": 0.4, "pine": 0.45}
+
+
+def _expected_crowns(kinds: np.ndarray, age: np.ndarray):
+    """Per tree: (fill level above the ground, crown radius, the dome's fall), from the species' mean size
+    (build_trees draws each tree's own size; the fill needs only where the crowns are, not their exact tops)."""
+    height = np.array([np.mean(SPECIES[k].height_m) for k in kinds]) * age
+    radius = 0.5 * height * np.array([np.mean(SPECIES[k].crown_width) for k in kinds])
+    base = height * np.array([SPECIES[k].crown_base for k in kinds])
+    level = np.array([FILL_LEVEL[SPECIES[k].form] for k in kinds])
+    depth = height - base
+    return base + level * depth, radius, DOME_FALL * depth
+
+
+def canopy_fill(terrain: Terrain, rect, xy: np.ndarray, kinds, age: np.ndarray, tile_m: float,
+                blocked=None) -> Part:
+    """The lower canopy of the wood filling ``rect`` (x0, y0, x1, y1) under its trees at xy (N, 2) of species
+    ``kinds`` and ages ``age`` (bushes take no part), falling to the ground at the wood's edge and over ``blocked``
+    (a shapely geometry: roads, yards). Blend weights rise with the fill's height (its tops lean to the lighter
+    partner, as crowns do). An empty Part where no tree stands."""
+    kinds = np.asarray(kinds)
+    trees = np.array([SPECIES[k].form != "bush" for k in kinds], dtype=bool)
+    xy, kinds, age = np.asarray(xy, dtype=np.float64).reshape(-1, 2)[trees], kinds[trees], np.asarray(age)[trees]
+    if len(xy) == 0:
+        return Part.empty()
+    x0, y0, x1, y1 = rect
+    xs = np.linspace(x0, x1, max(int(round((x1 - x0) / CELL_M)), 1) + 1)
+    ys = np.linspace(y0, y1, max(int(round((y1 - y0) / CELL_M)), 1) + 1)
+    gx, gy = np.meshgrid(xs, ys)                                   # (rows, cols): rows along y
+    ground = terrain.height_at(np.stack([gx, gy], axis=-1))
+    lift = _lift_over_ground(xy, kinds, age, xs, ys, gx.shape)
+    lift[[0, -1], :] = 0.0                                          # the wood's edge: down to the ground
+    lift[:, [0, -1]] = 0.0
+    flat = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    lift.ravel()[~outside(blocked, flat)] = 0.0
+    z = ground + lift
+    return _surface(gx, gy, z, lift, tile_m)
+
+
+def _lift_over_ground(xy, kinds, age, xs, ys, shape) -> np.ndarray:
+    """(rows, cols) height of the fill above the ground: the highest dome or skirt of any tree over each vertex.
+
+    Written by hand: a union of per-tree height profiles on a grid (a 2-D max-splat) is not a mesh or image
+    operation any of the project's libraries offers; each tree's window of cells is visited at once."""
+    level, radius, fall = _expected_crowns(kinds, age)
+    lift = np.zeros(shape)
+    reach = int(np.ceil((radius.max() + SKIRT_M) / CELL_M))
+    col0 = np.rint((xy[:, 0] - xs[0]) / CELL_M).astype(np.int64)
+    row0 = np.rint((xy[:, 1] - ys[0]) / CELL_M).astype(np.int64)
+    for dr in range(-reach, reach + 1):
+        for dc in range(-reach, reach + 1):
+            r, c = row0 + dr, col0 + dc
+            inside = (r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1])
+            if not inside.any():
+                continue
+            r, c = r[inside], c[inside]
+            d = np.hypot(xs[c] - xy[inside, 0], ys[r] - xy[inside, 1])
+            rad = radius[inside]
+            rim = level[inside] - fall[inside]
+            dome = level[inside] - fall[inside] * (d / rad) ** 2
+            skirt = rim * (1.0 - (d - rad) / SKIRT_M)
+            h = np.where(d <= rad, dome, np.where(d <= rad + SKIRT_M, skirt, 0.0))
+            np.maximum.at(lift, (r, c), h)
+    return lift
+
+
+def _surface(gx, gy, z, lift, tile_m: float) -> Part:
+    """The grid's quads (two triangles each, wound upwards) with any corner above the ground, as one Part."""
+    rows, cols = gx.shape
+    idx = np.arange(rows * cols).reshape(rows, cols)
+    a, b, c, d = idx[:-1, :-1], idx[:-1, 1:], idx[1:, 1:], idx[1:, :-1]
+    raised = lift > MIN_LIFT_M
+    keep = (raised[:-1, :-1] | raised[:-1, 1:] | raised[1:, 1:] | raised[1:, :-1]).ravel()
+    quads = np.stack([a.ravel(), b.ravel(), c.ravel(), d.ravel()], axis=1)[keep]
+    if len(quads) == 0:
+        return Part.empty()
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    used, inverse = np.unique(faces, return_inverse=True)
+    vertices = np.stack([gx.ravel()[used], gy.ravel()[used], z.ravel()[used]], axis=1)
+    top = max(float(lift.max()), 1e-6)
+    weights = 0.15 + 0.6 * lift.ravel()[used] / top
+    return Part(vertices, inverse.reshape(-1, 3).astype(np.int64), vertices[:, :2] / tile_m, np.clip(weights, 0, 1))
+
+
+def add_canopy_fills(asm: Assembler, lib: MaterialLibrary, terrain: Terrain, woods: list, xy: np.ndarray,
+                     kinds: np.ndarray, age: np.ndarray, blocked) -> None:
+    """A lower canopy under the trees standing in each wood, of needles where conifers
+    are most of them, else of leaves; the foliage variants exist already (add_trees made them): no draw."""
+    for k, rect in enumerate(woods):
+        x0, y0, x1, y1 = rect
+        inside = (xy[:, 0] > x0 + 0.5) & (xy[:, 0] < x1 - 0.5) & (xy[:, 1] > y0 + 0.5) & (xy[:, 1] < y1 - 0.5)
+        conifers = np.isin(kinds[inside], ("conifer", "pine")).mean() > 0.5 if inside.any() else False
+        material = lib.variants("needles" if conifers else "leaves", FOLIAGE_VARIANTS)[k % FOLIAGE_VARIANTS]
+        fill = canopy_fill(terrain, rect, xy[inside], kinds[inside], age[inside], lib.get(material).tile_m, blocked)
+        if len(fill):
+            asm.add("tree", material, fill, name=f"canopy_{k:03d}")

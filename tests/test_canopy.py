@@ -1,0 +1,89 @@
+"""The lower canopy under a wood's crowns (scenegen.worlds.canopy): it fills the gaps between crowns with leaves
+above the floor, leaves the crowns' tops standing out of it, falls to the ground at the wood's edge and over roads,
+faces upwards, and changes nothing else in a world (no random draw)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import trimesh
+from shapely.geometry import box
+
+from scenegen.worlds import build_world
+from scenegen.worlds.canopy import canopy_fill
+from scenegen.worlds.config import single_landscape
+from scenegen.worlds.terrain import make_terrain
+from scenegen.worlds.woods import woodlot
+
+RECT = (0.0, 0.0, 80.0, 60.0)
+
+
+def _wood(seed: int, closed: bool):
+    rng = np.random.default_rng(seed)
+    terrain = make_terrain(rng, 400.0, 2.5, 12.0)
+    xy, kinds, age, _ = woodlot(rng, RECT, (1.0, 0.0, 0.0), closed=closed)
+    return terrain, xy, kinds, age
+
+
+def _top_above_ground(part, terrain):
+    """Highest point of the fill above the ground in each 1 m cell of the rect's interior (10 m from its edges),
+    from a ray cast straight down; NaN where no ray hits it."""
+    mesh = trimesh.Trimesh(part.vertices, part.faces, process=False)
+    gx, gy = np.meshgrid(np.arange(10.5, 70.0, 1.0), np.arange(10.5, 50.0, 1.0))
+    origins = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, 500.0)], axis=1)
+    locations, rays, _ = mesh.ray.intersects_location(origins, np.tile([0.0, 0.0, -1.0], (len(origins), 1)),
+                                                      multiple_hits=False)
+    top = np.full(len(origins), np.nan)
+    top[rays] = locations[:, 2] - terrain.height_at(locations[:, :2])
+    return top
+
+
+def test_the_fill_covers_the_floor_between_crowns_and_stays_under_their_tops():
+    for seed, closed in ((0, False), (1, True), (2, False)):
+        terrain, xy, kinds, age = _wood(seed, closed)
+        part = canopy_fill(terrain, RECT, xy, kinds, age, 3.0)
+        top = _top_above_ground(part, terrain)
+        covered = np.isfinite(top) & (top > 4.0)
+        assert covered.mean() > 0.95, (seed, covered.mean())     # leaves, not the floor, but in clearings
+        trees = np.array([k != "bush" for k in kinds])
+        # the crowns' upper parts rise out of it: the fill stays below the tallest crown tops of the wood
+        assert np.nanmax(top) < 0.8 * 28.0 * age[trees].max()
+
+
+def test_the_fill_falls_to_the_ground_at_the_edge_and_over_blocked_land_and_faces_up():
+    terrain, xy, kinds, age = _wood(3, True)
+    road = box(30.0, -5.0, 36.0, 65.0)
+    part = canopy_fill(terrain, RECT, xy, kinds, age, 3.0, blocked=road)
+    v = part.vertices
+    lift = v[:, 2] - terrain.height_at(v[:, :2])
+    on_edge = (np.isclose(v[:, 0], RECT[0]) | np.isclose(v[:, 0], RECT[2]) | np.isclose(v[:, 1], RECT[1])
+               | np.isclose(v[:, 1], RECT[3]))
+    assert np.allclose(lift[on_edge], 0.0)
+    on_road = (v[:, 0] > 30.0) & (v[:, 0] < 36.0)
+    assert on_road.any() and np.allclose(lift[on_road], 0.0)
+    assert lift.max() > 8.0 and v[:, 0].min() >= RECT[0] and v[:, 0].max() <= RECT[2]
+    normals = trimesh.Trimesh(v, part.faces, process=False).face_normals
+    assert (normals[:, 2] > 0.0).all()                               # wound upwards, the walls included
+
+
+def test_no_trees_no_fill_and_bushes_take_no_part():
+    terrain, _, _, _ = _wood(4, False)
+    assert len(canopy_fill(terrain, RECT, np.zeros((0, 2)), np.array([], dtype="<U8"), np.zeros(0), 3.0)) == 0
+    bushes = canopy_fill(terrain, RECT, np.array([[40.0, 30.0]]), np.array(["bush"]), np.ones(1), 3.0)
+    assert len(bushes) == 0
+
+
+def test_a_world_with_the_fill_keeps_everything_else_and_adds_it_to_its_woods():
+    for landscape in ("forest", "parkland", "woodland"):
+        cfg = single_landscape(landscape)
+        plain = build_world("rural", 5, cfg)
+        filled = build_world("rural", 5, dataclasses.replace(cfg, canopy_fill=True))
+        fills = [o for o in filled.objects if o.name.startswith("canopy_")]
+        rest = [o for o in filled.objects if not o.name.startswith("canopy_")]
+        assert fills and all(o.category == "tree" for o in fills)
+        assert [o.name for o in rest] == [o.name for o in plain.objects]
+        for a, b in zip(rest, plain.objects):
+            assert a.material == b.material and np.array_equal(a.vertices, b.vertices), a.name
+        assert filled.materials == plain.materials and filled.sun == plain.sun
+        assert not any(o.name.startswith("canopy_") for o in plain.objects)
