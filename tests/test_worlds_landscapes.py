@@ -145,3 +145,18 @@ def test_a_closed_wood_is_one_canopy_from_above():
     covers = [(_canopy_cover(seed, False), _canopy_cover(seed, True)) for seed in range(3)]
     assert all(closed > open_ for open_, closed in covers), covers
     assert min(closed for _, closed in covers) >= 0.8, covers
+
+
+def _far_forest(spec) -> float:
+    """The share of the horizon ring's vertices under distant forest (its blend weight towards the forest)."""
+    rings = [o for o in spec.objects if o.category == "horizon" and o.weights is not None]
+    return float(np.concatenate([o.weights for o in rings]).mean())
+
+
+def test_the_survey_landscapes_see_forest_to_the_horizon():
+    # a seed draws the same far land whatever its landscape; the survey landscapes give more of it to forest
+    for seed in range(3):
+        farmland = _far_forest(build_world("rural", seed, single_landscape("arable")))
+        for cfg in (PARK, FOREST):
+            survey = _far_forest(build_world("rural", seed, cfg))
+            assert survey > 0.6 and survey > farmland + 0.15, (seed, survey, farmland)

@@ -21,6 +21,7 @@ from scenegen.worlds.terrain import Terrain
 RINGS = ((900.0, 15.0), (3000.0, 75.0))      # (outer half-size, cell) from the world's edge outwards
 FOREST_HEIGHT_M = 14.0
 SKIRT_M = 3.0
+WOODED_THRESHOLD = (0.3, 0.38)
 
 
 def _ring(terrain: Terrain, inner: float, outer: float, cell: float, forest: NoiseField, forest_share: float,
@@ -63,11 +64,15 @@ def _skirt(terrain: Terrain, tile_m: float) -> Part:
 
 
 def add_horizon(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain, size_m: float,
-                kind: str) -> None:
-    """The horizon ring around a world of side size_m ('rural': fields and woods, 'urban': town and parks)."""
+                kind: str, wooded: bool = False) -> None:
+    """The horizon ring around a world of side size_m ('rural': fields and woods, 'urban': town and parks).
+    ``wooded``: the far land of the survey landscapes, forest over most of it (as over the lewis photos' horizon)."""
     ground = lib.pick("distant_fields" if kind == "rural" else "distant_town", rng, 2)
     forest = NoiseField(rng, 8000.0, 500.0, octaves=4)
-    share = rng.uniform(0.45, 0.6) if kind == "rural" else rng.uniform(0.6, 0.7)
+    # forest stands where the noise is above this threshold: 0.45-0.6 leaves a third to two thirds of the far land
+    # to it, 0.3-0.38 four fifths or more (the same draw either way)
+    low, high = WOODED_THRESHOLD if wooded else (0.45, 0.6) if kind == "rural" else (0.6, 0.7)
+    share = rng.uniform(low, high)
     tile = lib.get(ground).tile_m
     inner = size_m / 2.0
     for outer, cell in RINGS:

@@ -281,7 +281,7 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
                 asm.add("vehicle", rubber, tyres)
     _power_lines(asm, lib, r["power"], terrain, road, plans)
 
-    add_horizon(asm, lib, r["horizon"], terrain, cfg.size_m, "rural")
+    add_horizon(asm, lib, r["horizon"], terrain, cfg.size_m, "rural", wooded=survey)
     flight_paths = [road[:: max(len(road) // 60, 1)] if len(road) > 2 else road] + tracks
     if site is not None and site_features.haul_roads:    # a survey of a site flies over the site: along its roads
         flight_paths = site_features.haul_roads
