@@ -2,7 +2,7 @@
 its linear image becomes the stored frame (lens, exposure, white balance, sensor, display, JPEG).
 
 Order, as in a camera: lens distortion and vignetting (optics), exposure and white-balance gains, shot and
-read noise (sensor), the display transform (the camera's tone curve), JPEG. With every effect off the
+read noise (sensor), the display transform (the camera's tone curve and colour saturation), JPEG. With every effect off the
 frame is exactly postfx.display_transform(rgb, exposure), as before.
 """
 
@@ -65,9 +65,9 @@ class CameraModel:
         if o.sensor_noise:
             rng = np.random.default_rng([self.seed, fx.NOISE_STREAM, index])
             rgb = fx.sensor_noise(rgb * np.float32(exposure), self.full_scale_e, self.read_noise_e, rng)
-            out = display_transform(rgb, 1.0)
+            out = display_transform(rgb, 1.0, o.saturation)
         else:
-            out = display_transform(rgb, exposure)
+            out = display_transform(rgb, exposure, o.saturation)
         return fx.jpeg_roundtrip(out, o.jpeg_quality)
 
     def describe(self) -> dict:
@@ -79,7 +79,7 @@ class CameraModel:
                                                                / (2 * self.intr.fx)))),
             "order": ["lens distortion", "vignetting"] + (["metering"] if o.metering_lightness else []) + [
                       "exposure and white-balance gains", "sensor noise",
-                      "display transform", "jpeg"],
+                      "display transform"] + (["saturation"] if o.saturation != 1.0 else []) + ["jpeg"],
             "distortion": self.lens.to_json() if self.lens else None,
             "engine_canvas": self.engine_intrinsics.to_json() if self.distorted else None,
             "metering": ({"mean_lightness": o.metering_lightness, "replaces": "--exposure"}
@@ -91,5 +91,6 @@ class CameraModel:
             "sensor_noise": {"iso": o.iso, "sensor_pixels": list(p.sensor_pixels), "full_well_e": p.full_well_e,
                              "read_noise_e": p.read_noise_e, "full_scale_e_per_output_pixel": self.full_scale_e,
                              "read_noise_e_per_output_pixel": self.read_noise_e} if o.sensor_noise else None,
+            "saturation": o.saturation if o.saturation != 1.0 else None,
             "jpeg": {"quality": o.jpeg_quality, "stored_as": "PNG holding the decoded JPEG"} if o.jpeg_quality else None,
         }

@@ -51,6 +51,7 @@ class CameraOptions:
     iso: float = 100.0                  # sensor gain with --sensor-noise (more gain, fewer electrons, more noise)
     distortion: list[float] | None = None  # Brown-Conrady k1 k2 p1 p2 (OpenCV's model, normalised coordinates)
     jpeg_quality: int = 0               # 1-100: every frame passes through JPEG at this quality (0 = off)
+    saturation: float = 1.0             # the camera's colour saturation after its tone curve (1 = none)
 
     def preset(self) -> CameraPreset:
         return PRESETS[self.camera]
@@ -75,7 +76,8 @@ class CameraOptions:
                                        ("--auto-white-balance", self.auto_white_balance, 0.0, 1.0),
                                        ("--vignetting", self.vignetting, 0.0, 0.95),
                                        ("--iso", self.iso, 25.0, 102400.0),
-                                       ("--metering-lightness", self.metering_lightness, 0.0, 99.0)):
+                                       ("--metering-lightness", self.metering_lightness, 0.0, 99.0),
+                                       ("--saturation", self.saturation, 0.0, 3.0)):
             if not low <= value <= high:
                 raise UserError(f"{flag} must be between {low:g} and {high:g}, got {value:g}")
         if not (self.jpeg_quality == 0 or 1 <= self.jpeg_quality <= 100):

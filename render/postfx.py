@@ -127,6 +127,17 @@ def filmic_curve(x: np.ndarray) -> np.ndarray:
 DEFAULT_EXPOSURE = 1.0
 
 
-def display_transform(rgb_linear: np.ndarray, exposure: float = DEFAULT_EXPOSURE) -> np.ndarray:
-    """Scene-linear (H, W, 3) -> display (H, W, 3) uint8 sRGB: exposure, filmic curve, sRGB encoding."""
-    return to_uint8(linear_to_srgb(filmic_curve(np.asarray(rgb_linear, dtype=np.float64) * exposure)))
+def saturate(display_linear: np.ndarray, saturation: float) -> np.ndarray:
+    """A camera's colour saturation on its tone-mapped (display-linear, 0-1) image: each pixel's distance from its
+    own Rec. 709 luma times ``saturation``, the luma kept; 1 leaves the image as it is."""
+    luma = display_linear @ REC709_LUMA.astype(display_linear.dtype)
+    return np.clip(luma[..., None] + saturation * (display_linear - luma[..., None]), 0.0, 1.0)
+
+
+def display_transform(rgb_linear: np.ndarray, exposure: float = DEFAULT_EXPOSURE, saturation: float = 1.0) -> np.ndarray:
+    """Scene-linear (H, W, 3) -> display (H, W, 3) uint8 sRGB: exposure, filmic curve, the camera's saturation (1 =
+    none), sRGB encoding."""
+    toned = filmic_curve(np.asarray(rgb_linear, dtype=np.float64) * exposure)
+    if saturation != 1.0:
+        toned = saturate(toned, saturation)
+    return to_uint8(linear_to_srgb(toned))

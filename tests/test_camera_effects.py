@@ -132,6 +132,27 @@ def test_metering_exposes_every_frame_to_the_target_lightness():
         RenderConfig(metering_lightness=120.0).validate()
 
 
+def test_saturation_scales_chroma_about_the_luma_and_keeps_grey_and_brightness():
+    import cv2
+
+    rng = np.random.default_rng(4)
+    rgb = np.concatenate([rng.uniform(0.02, 0.4, (36, 96, 3)), np.full((36, 96, 3), 0.2)]).astype(np.float32)
+    plain = CameraModel(CameraOptions(), INTR, seed=0).develop(rgb, 0, 0.0, 1.0)
+    vivid_cam = CameraModel(CameraOptions(saturation=1.3), INTR, seed=0)
+    vivid = vivid_cam.develop(rgb, 0, 0.0, 1.0)
+    lab = [cv2.cvtColor(x.astype(np.float32) / 255.0, cv2.COLOR_RGB2Lab) for x in (plain, vivid)]
+    chroma = [np.hypot(x[:36, ..., 1], x[:36, ..., 2]).mean() for x in lab]
+    assert chroma[1] / chroma[0] == pytest.approx(1.3, abs=0.08)                 # as eval's statistics read it
+    assert abs(lab[1][:36, ..., 0].mean() - lab[0][:36, ..., 0].mean()) < 1.0      # brightness kept
+    np.testing.assert_array_equal(vivid[36:], plain[36:])                         # grey stays grey
+    assert vivid_cam.describe()["saturation"] == 1.3 and "saturation" in vivid_cam.describe()["order"]
+    assert CameraModel(CameraOptions(), INTR, seed=0).describe()["saturation"] is None
+    assert RenderConfig(saturation=1.0).fingerprint() == RenderConfig().fingerprint()
+    assert RenderConfig(saturation=1.3).fingerprint() != RenderConfig().fingerprint()
+    with pytest.raises(UserError, match="--saturation"):
+        RenderConfig(saturation=-0.5).validate()
+
+
 def test_lens_rays_round_trip_through_the_distortion_model():
     lens = LensDistortion(-0.22, 0.06, 0.002, -0.001)
     rays = lens.pixel_rays(INTR)

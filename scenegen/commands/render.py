@@ -31,6 +31,8 @@ _HELP_TEXTS = {
     "sensor_noise": "photon shot noise and read noise of the preset's 12 MP sensor, binned to the frame size",
     "iso": "sensor gain for --sensor-noise", "distortion": "lens distortion k1 k2 p1 p2 (OpenCV); depth stays exact",
     "jpeg_quality": "pass every frame through JPEG at this quality, stored as the decoded PNG (0 = off)",
+    "saturation": "the camera's colour saturation after its tone curve: chroma around each pixel's luma times this "
+                  "(1 = none; consumer drone cameras develop more vivid colour than a neutral curve)",
     "flight_preset": "flight envelope: default (20-70 m), oblique-photo (50-90 m, 22-45 deg) or nadir-photo "
                      "(60-110 m, straight down); the photo presets see beyond 100 m: raise --max-depth",
 }
