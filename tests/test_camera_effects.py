@@ -12,7 +12,7 @@ from render.camera_options import CameraOptions, diagonal_fov_intrinsics
 from render.config import RenderConfig
 from render.lens_distortion import DistortedCamera, LensDistortion
 from render.postfx import REC709_LUMA, display_transform
-from scenegen.camera import Intrinsics, look_at
+from scenegen.camera import look_at
 from scenegen.errors import UserError
 
 INTR = diagonal_fov_intrinsics(94.0, 96, 72)
