@@ -219,6 +219,7 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
     assert BANK - 1 < low <= high < BANK + 1
     low, high = plan["flight"]["forward_altitude_m"]
     assert low < ALTITUDE * 1.25 and high > ALTITUDE * 0.75
+    assert plan["world"]["canopy_fill"] is True                 # woods as the air sees them in leaf
     parse_plan(plan, "the written plan")
     synthetic = doc["synthetic"]
     assert synthetic["worlds_flown"] == 2 and synthetic["hfov_deg"] == pytest.approx(HFOV, abs=0.01)

@@ -227,6 +227,12 @@ WEATHER = {
 }
 
 
+# The [world] settings every matched plan's worlds get (not --camera-only's, which keeps the base's worlds): woods in
+# leaf as the air sees them, a lower canopy under the crowns instead of their dark floor in the gaps (canopy_fill;
+# on the lewis flights FWD -0.02 on every paired draw of two protocols; BENCHMARKS.md, "A wood's lower canopy").
+MATCHED_WORLD = {"canopy_fill": True}
+
+
 def weather_settings(weather: str) -> dict[str, object]:
     """The [world] settings that put every world under the weather the photos were taken in (one of WEATHER), instead
     of the generator's mix of a quarter overcast and a tenth in rain under a hazy sky, which a one-day survey never
