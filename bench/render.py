@@ -12,6 +12,7 @@ which compares settings fairly on a machine shared with other work.
     .venv/bin/python bench/render.py --set samples=4 --set max_bounces=1    # try other settings
     .venv/bin/python bench/render.py --flight-preset oblique-photo           # the photo-flight envelopes
     .venv/bin/python bench/render.py --scenes rural --landscape forest       # every rural world one landscape
+    .venv/bin/python bench/render.py --scenes rural --landscape forest --canopy-fill   # with its woods' lower canopy
 
 Each row also records the machine's load average (1 minute) before and after it: the machine is shared,
 and a wall time means something only next to how busy the cores were.
@@ -107,13 +108,14 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
     from scenegen.camera import Intrinsics
     from scenegen.trajectories import make_trajectory
     from scenegen.worlds import build_world
-    from scenegen.worlds.config import single_landscape
+    from scenegen.worlds.config import WorldConfig, single_landscape
 
     settings = parse_settings(args.set)
     width, height = (int(v) for v in args.resolution.lower().split("x"))
     intr = Intrinsics.from_fov(args.hfov_deg, width, height)
     t = time.perf_counter()
-    spec = build_world(scene, args.seed, single_landscape(args.landscape) if args.landscape else None)
+    world = single_landscape(args.landscape) if args.landscape else WorldConfig()
+    spec = build_world(scene, args.seed, dataclasses.replace(world, canopy_fill=args.canopy_fill))
     world_s = time.perf_counter() - t
     from scenegen.trajectories.config import FlightConfig
     from scenegen.trajectories.presets import apply_flight_preset
@@ -155,6 +157,7 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
         "steady_cpu_s": _median(cpus[steady]), "postfx_s": _median(post[steady]),
         "frames": len(walls), "peak_rss_mb": _peak_rss_mb(), "load_before": load_before,
         "load_after": os.getloadavg()[0], "flight_preset": args.flight_preset, "landscape": args.landscape,
+        "canopy_fill": args.canopy_fill,
     }
     for name in ("sync", "trace", "write", "read"):
         row[f"{name}_s"] = _median([p[name] for p in phases[steady]]) if phases else float("nan")
@@ -192,6 +195,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--landscape", default=None,
                         help="rural worlds draw only this landscape (arable, pasture, woodland, parkland, forest, "
                              "construction)")
+    parser.add_argument("--canopy-fill", action="store_true", help="the worlds' woods with their lower canopy "
+                        "([world] canopy_fill)")
     parser.add_argument("--flight-preset", default="default", help="flight envelope (scenegen/trajectories/presets.py)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                         help="change a RenderSettings field (repeatable), e.g. --set samples=4")

@@ -8,12 +8,14 @@ to the same figures of a real sequence's ground truth (``--real``, e.g. the lewi
 
     .venv/bin/python bench/worlds.py --seeds 8
     .venv/bin/python bench/worlds.py --seeds 8 --landscapes      # also a row per rural landscape, drawn every time
+    .venv/bin/python bench/worlds.py --seeds 4 --landscapes --canopy-fill   # the same worlds with [world] canopy_fill
     .venv/bin/python bench/worlds.py --seeds 0 --depths --real data/dev/real/lewis
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 import time
@@ -31,12 +33,13 @@ from scenegen.worlds.config import WorldConfig, single_landscape  # noqa: E402
 KINDS = ("rural", "urban")
 
 
-def bench_generation(seeds: int, landscapes: bool = False) -> None:
+def bench_generation(seeds: int, landscapes: bool = False, canopy_fill: bool = False) -> None:
     rows = [(kind, kind, WorldConfig()) for kind in KINDS]
     if landscapes:
         from scenegen.worlds.fields import LANDSCAPES
 
         rows += [(f"rural/{name}", "rural", single_landscape(name)) for name in LANDSCAPES]
+    rows = [(label, kind, dataclasses.replace(cfg, canopy_fill=canopy_fill)) for label, kind, cfg in rows]
     print(f"load average before: {os.getloadavg()[0]:.1f}")
     print(f"{'kind':15} {'s/world (median)':>17} {'max s':>7} {'triangles (median)':>19} {'max':>9} {'objects':>8} "
           f"{'materials':>9} {'bake s/material':>16}")
@@ -97,12 +100,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=8, help="worlds per kind for the generation timing (0 = skip)")
     parser.add_argument("--landscapes", action="store_true", help="also time each rural landscape on its own")
+    parser.add_argument("--canopy-fill", action="store_true", help="every world with [world] canopy_fill (its woods' "
+                        "lower canopy)")
     parser.add_argument("--depths", action="store_true", help="also the depth envelopes of the flight presets")
     parser.add_argument("--depth-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--real", default=None, help="a real sequence folder with ground-truth depth to compare with")
     args = parser.parse_args()
     if args.seeds:
-        bench_generation(args.seeds, args.landscapes)
+        bench_generation(args.seeds, args.landscapes, args.canopy_fill)
     if args.depths:
         bench_depths(args.depth_seeds, args.real)
 
