@@ -22,7 +22,7 @@ from train.checkpoint import load_checkpoint  # noqa: E402
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 
-STEPS, EVERY = 6, 2
+STEPS, EVERY = 10, 2      # kills land within two checkpoints of the line they follow: last.pt at most 8 of the 10
 
 
 def _argv(seq: Path, out: Path, *extra: str) -> list[str]:
@@ -49,12 +49,19 @@ def sequence(tmp_path_factory):
 
 def _kill_after_a_checkpoint(argv: list[str], rng: np.random.Generator, cwd: Path) -> int:
     """Run argv, SIGKILL it a random moment after its first "validation at step" line (last.pt is written just
-    before that line), i.e. inside a later training step or checkpoint write. Returns the exit status."""
+    before that line), i.e. inside a later training step or checkpoint write. The moment is a random share of the
+    run's own checkpoint cycle (from its first step line to that validation line: EVERY steps, a validation and a
+    write; a process's first validation is its slowest), so the kill lands within about one cycle on a fast machine
+    as on a slow one: never past the second checkpoint after that line. Returns the exit status."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env(), cwd=cwd)
+    first_step = None
     for line in proc.stdout:
+        if first_step is None and line.startswith("epoch"):
+            first_step = time.perf_counter()
         if line.startswith("validation at step"):
             break
-    time.sleep(rng.uniform(0.0, 1.0))   # a step takes ~0.3-0.5 s here, a checkpoint write ~0.2 s
+    cycle = time.perf_counter() - (first_step or time.perf_counter())
+    time.sleep(rng.uniform(0.0, 1.0) * cycle)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     proc.stdout.close()
