@@ -65,6 +65,15 @@ def test_the_fill_falls_to_the_ground_at_the_edge_and_over_blocked_land_and_face
     assert lift.max() > 8.0 and v[:, 0].min() >= RECT[0] and v[:, 0].max() <= RECT[2]
     normals = trimesh.Trimesh(v, part.faces, process=False).face_normals
     assert (normals[:, 2] > 0.0).all()                               # wound upwards, the walls included
+    # every triangle's texture at its true size, the steep walls too (planar UVs would stretch them down the slope)
+    corners = v[part.faces]
+    area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+    uv = part.uvs[part.faces] * 3.0
+    uv_area = 0.5 * np.abs(np.cross(uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]))
+    assert np.allclose(uv_area, area, rtol=1e-6) and (normals[:, 2] < 0.5).any()
+    level = normals[:, 2] > 0.99                                        # and level parts keep the ground's UVs
+    assert level.sum() > 20
+    assert np.allclose(part.uvs[part.faces[level]] * 3.0, v[part.faces[level]][..., :2], atol=0.05)
 
 
 def test_no_trees_no_fill_and_bushes_take_no_part():
