@@ -17,7 +17,7 @@ import numpy as np
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.layout import outside
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.shapes import Part
+from scenegen.worlds.shapes import Part, faceted
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.trees import SPECIES
 from scenegen.worlds.vegetation import FOLIAGE_VARIANTS
@@ -97,11 +97,9 @@ def _lift_over_ground(xy, kinds, age, xs, ys, shape) -> np.ndarray:
 def _surface(gx, gy, z, lift, tile_m: float) -> Part:
     """The grid's quads (two triangles each, wound upwards) with any corner above the ground, as one Part.
 
-    Each triangle has its own three vertices, its UVs laid out in its own plane from its first corner's ground
-    position: on level parts exactly the planar (x, y) / tile of the ground, on the slopes and walls of a wood's edge
-    at their true size instead of stretched down the slope (the seams between triangles there are a pixel apart at
-    survey heights, and the texture is leaves). Shading normals come from the height field, so the surface still
-    shades smoothly."""
+    Each triangle has its own three vertices with UVs projected onto its own plane (shapes.faceted: near-level parts
+    keep the ground's planar (x, y) / tile, the slopes and walls of a wood's edge get the texture at its true size
+    instead of stretched down the slope); shading normals come from the height field, so it still shades smoothly."""
     rows, cols = gx.shape
     idx = np.arange(rows * cols).reshape(rows, cols)
     a, b, c, d = idx[:-1, :-1], idx[:-1, 1:], idx[1:, 1:], idx[1:, :-1]
@@ -111,28 +109,12 @@ def _surface(gx, gy, z, lift, tile_m: float) -> Part:
     if len(quads) == 0:
         return Part.empty()
     grid = np.stack([gx.ravel(), gy.ravel(), z.ravel()], axis=1)
-    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])      # grid indices, (F, 3)
-    corners = grid[faces]                                                    # (F, 3, 3)
-    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    # the triangle's own u axis: +x laid into its plane (on level ground exactly +x), or, on a wall that faces x,
-    # +y laid into it turned a quarter
-    tx = np.array([1.0, 0.0, 0.0]) - normal[:, :1] * normal
-    ty = np.array([0.0, 1.0, 0.0]) - normal[:, 1:2] * normal
-    use_x = np.linalg.norm(tx, axis=1, keepdims=True) > 0.3
-    e1 = np.where(use_x, tx, np.cross(ty, normal))
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    e2 = np.cross(normal, e1)
-    rel = corners - corners[:, :1]
-    local = np.stack([(rel @ e1[:, :, None])[..., 0], (rel @ e2[:, :, None])[..., 0]], axis=-1)     # (F, 3, 2)
-    uv = (corners[:, :1, :2] + local) / tile_m
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
     dz_dy, dz_dx = np.gradient(z, CELL_M)
     shading = np.stack([-dz_dx.ravel(), -dz_dy.ravel(), np.ones(z.size)], axis=1)
     shading /= np.linalg.norm(shading, axis=1, keepdims=True)
-    top = max(float(lift.max()), 1e-6)
-    weights = np.clip(0.15 + 0.6 * lift.ravel()[faces.ravel()] / top, 0.0, 1.0)
-    return Part(corners.reshape(-1, 3), np.arange(corners.shape[0] * 3, dtype=np.int64).reshape(-1, 3),
-                uv.reshape(-1, 2), weights, shading[faces.ravel()])
+    weights = 0.15 + 0.6 * lift.ravel() / max(float(lift.max()), 1e-6)
+    return faceted(grid, faces, tile_m, weights=weights[None], normals=shading[None])
 
 
 def add_canopy_fills(asm: Assembler, lib: MaterialLibrary, terrain: Terrain, woods: list, xy: np.ndarray,
