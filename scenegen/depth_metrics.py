@@ -85,6 +85,27 @@ def depth_errors(pred: np.ndarray, gt: np.ndarray) -> dict[str, float]:
     return out
 
 
+def scaled_pixels(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray | None = None, *,
+                  max_depth: float = DEFAULT_MAX_DEPTH, min_depth: float = DEFAULT_MIN_DEPTH,
+                  median_scaling: bool = True, pred_valid: np.ndarray | None = None):
+    """The scored pixels of one image as image_metrics scores them: ``(p, d, n_gt, scale)`` with p the prediction
+    (resized, median-scaled, clipped) and d the ground truth, 1-D float64 over the pixels valid in both, n_gt the
+    count of valid ground-truth pixels; None when no pixel is left."""
+    gt = np.asarray(gt, dtype=np.float32)
+    pred = resize_depth(pred, *gt.shape)
+    gt_valid = valid_pixels(gt, mask, max_depth)
+    valid = gt_valid & np.isfinite(pred) & (pred > 0)
+    if pred_valid is not None:
+        if np.shape(pred_valid) != gt.shape:
+            raise ValueError(f"prediction validity {np.shape(pred_valid)} and ground truth {gt.shape} differ")
+        valid &= np.asarray(pred_valid, dtype=bool)
+    if not valid.any():
+        return None
+    p, d = pred[valid].astype(np.float64), gt[valid].astype(np.float64)
+    scale = median_scale_factor(p, d) if median_scaling else 1.0
+    return np.clip(p * scale, min_depth, max_depth), d, int(gt_valid.sum()), scale
+
+
 def image_metrics(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray | None = None, *,
                   max_depth: float = DEFAULT_MAX_DEPTH, min_depth: float = DEFAULT_MIN_DEPTH,
                   median_scaling: bool = True, pred_valid: np.ndarray | None = None) -> dict[str, float] | None:
@@ -95,22 +116,13 @@ def image_metrics(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray | None = No
     pixels), ``coverage`` (scored / valid ground truth) and ``scale`` (the median-scaling factor, 1.0
     without scaling).
     """
-    gt = np.asarray(gt, dtype=np.float32)
-    pred = resize_depth(pred, *gt.shape)
-    gt_valid = valid_pixels(gt, mask, max_depth)
-    valid = gt_valid & np.isfinite(pred) & (pred > 0)
-    if pred_valid is not None:
-        if np.shape(pred_valid) != gt.shape:
-            raise ValueError(f"prediction validity {np.shape(pred_valid)} and ground truth {gt.shape} differ")
-        valid &= np.asarray(pred_valid, dtype=bool)
-    n = int(valid.sum())
-    if n == 0:
+    scored = scaled_pixels(pred, gt, mask, max_depth=max_depth, min_depth=min_depth,
+                           median_scaling=median_scaling, pred_valid=pred_valid)
+    if scored is None:
         return None
-    p, d = pred[valid].astype(np.float64), gt[valid].astype(np.float64)
-    scale = median_scale_factor(p, d) if median_scaling else 1.0
-    p = np.clip(p * scale, min_depth, max_depth)
+    p, d, n_gt, scale = scored
     out = depth_errors(p, d)
-    out.update(n_pixels=n, coverage=n / max(int(gt_valid.sum()), 1), scale=scale)
+    out.update(n_pixels=int(p.size), coverage=p.size / max(n_gt, 1), scale=scale)
     return out
 
 

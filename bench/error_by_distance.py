@@ -1,0 +1,101 @@
+"""Where along the view the models of a domain-gap plan are right and wrong: δ1.25 and the signed log bias of each
+band of ground-truth distance (eval/distance_errors.py), each model over its seeds, beside the trivial predictions
+on every ground-truth pixel of the same frames.
+
+    .venv/bin/python bench/error_by_distance.py --plan experiments/domain_gap.toml --budget cpu \\
+        --models lewis_att_depth_all lewis_survey_canopy_att_depth_all --tests lewis:all \\
+        --out reports/error-by-distance-lewis.json
+
+A folded real test (`lewis`) scores seed i on its test fold i, as the report does; `lewis:all` scores every photo.
+Models not yet trained are trained first (as `scenegen report` would, reusing finished runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from eval.distance_errors import DEFAULT_EDGES_M, combine_band_runs, distance_errors  # noqa: E402
+from eval.evaluate import predictor_source  # noqa: E402
+from eval.output import json_ready  # noqa: E402
+from eval.plan import load_plan  # noqa: E402
+from eval.report.matrix_section import whole_frame  # noqa: E402
+from eval.report_run import PlanRunner  # noqa: E402
+from scenegen.errors import UserError  # noqa: E402
+
+
+def score(runner: PlanRunner, models: list[str], test: str, edges: list[float]) -> dict:
+    """Per model its bands combined over seeds (and per seed), and the trivial predictions' bands on every
+    ground-truth pixel of the frames each seed is tested on, combined over seeds."""
+    per_model: dict[str, list] = {m: [] for m in models}
+    trivial: dict[str, list] = {}
+    for i in range(len(runner.plan.seeds)):
+        frames = runner.frames_of(test, i)
+        for name, bands in distance_errors(frames, whole_frame, edges)["baselines"].items():
+            trivial.setdefault(name, []).append(bands)
+        for m in models:
+            source = predictor_source(runner.predictor(m, i))
+            per_model[m].append(distance_errors(frames, source, edges, baselines=False)["source"])
+    return {"edges": edges,
+            "models": {m: {"bands": combine_band_runs(runs), "per_seed": runs} for m, runs in per_model.items()},
+            "baselines": {b: {"bands": combine_band_runs(runs)} for b, runs in trivial.items()}}
+
+
+def _cell(rec: dict) -> str:
+    if "delta_1.25" not in rec:
+        return "-"
+    spread = rec.get("std_seeds", {}).get("delta_1.25")
+    text = f"{rec['delta_1.25']:.3f}" + (f" ± {spread:.3f}" if spread is not None else "")
+    return f"{text} ({rec['log_bias']:+.3f})"
+
+
+def print_table(test: str, doc: dict) -> None:
+    """One row per band: pixels, then each model's and each trivial prediction's δ1.25 (± over seeds) and bias."""
+    columns = [(m, doc["models"][m]["bands"]) for m in doc["models"]] + \
+              [(b, doc["baselines"][b]["bands"]) for b in sorted(doc["baselines"])]
+    print(f"\n{test}: δ1.25 by ground-truth distance (mean ± std over seeds; in brackets the mean ln(pred / gt) "
+          "after median scaling, negative = too near)")
+    print("| band (m) | pixels | " + " | ".join(name for name, _ in columns) + " |")
+    print("|---" * (2 + len(columns)) + "|")
+    for k, first in enumerate(columns[0][1]):
+        band = f"{first['from_m']:g}-{first['to_m']:g}"
+        print(f"| {band} | {first['n_pixels']} | " + " | ".join(_cell(bands[k]) for _, bands in columns) + " |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--plan", required=True)
+    parser.add_argument("--budget", required=True)
+    parser.add_argument("--models", nargs="+", required=True, help="experiments of the plan to score")
+    parser.add_argument("--tests", nargs="+", required=True, help="test references: lewis:all, lewis (by fold), caliterra")
+    parser.add_argument("--edges", nargs="+", type=float, default=list(DEFAULT_EDGES_M),
+                        help="band edges in metres of ground-truth distance (default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
+    parser.add_argument("--out", help="write the bands to this JSON file")
+    args = parser.parse_args()
+    plan = load_plan(args.plan, args.budget)
+    plan.narrow(args.models, args.tests)
+    runner = PlanRunner(plan)
+    runner.prepare_data()
+    runner.train_all(args.workers)
+    docs = {}
+    for test in args.tests:
+        docs[test] = score(runner, list(args.models), test, args.edges)
+        print_table(test, docs[test])
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        doc = {"plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
+               "tests": docs}
+        Path(args.out).write_text(json.dumps(json_ready(doc), indent=1))
+        print(f"\nwrote {args.out}")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except UserError as exc:
+        sys.exit(f"error: {exc}")
