@@ -19,30 +19,11 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from eval.distance_errors import DEFAULT_EDGES_M, combine_band_runs, distance_errors  # noqa: E402
-from eval.evaluate import predictor_source  # noqa: E402
 from eval.output import json_ready  # noqa: E402
 from eval.plan import load_plan  # noqa: E402
-from eval.report.matrix_section import whole_frame  # noqa: E402
+from eval.report.distance_section import distance_scores  # noqa: E402
 from eval.report_run import PlanRunner  # noqa: E402
 from scenegen.errors import UserError  # noqa: E402
-
-
-def score(runner: PlanRunner, models: list[str], test: str, edges: list[float]) -> dict:
-    """Per model its bands combined over seeds (and per seed), and the trivial predictions' bands on every
-    ground-truth pixel of the frames each seed is tested on, combined over seeds."""
-    per_model: dict[str, list] = {m: [] for m in models}
-    trivial: dict[str, list] = {}
-    for i in range(len(runner.plan.seeds)):
-        frames = runner.frames_of(test, i)
-        for name, bands in distance_errors(frames, whole_frame, edges)["baselines"].items():
-            trivial.setdefault(name, []).append(bands)
-        for m in models:
-            source = predictor_source(runner.predictor(m, i))
-            per_model[m].append(distance_errors(frames, source, edges, baselines=False)["source"])
-    return {"edges": edges,
-            "models": {m: {"bands": combine_band_runs(runs), "per_seed": runs} for m, runs in per_model.items()},
-            "baselines": {b: {"bands": combine_band_runs(runs)} for b, runs in trivial.items()}}
 
 
 def _cell(rec: dict) -> str:
@@ -72,8 +53,9 @@ def main() -> None:
     parser.add_argument("--budget", required=True)
     parser.add_argument("--models", nargs="+", required=True, help="experiments of the plan to score")
     parser.add_argument("--tests", nargs="+", required=True, help="test references: lewis:all, lewis (by fold), caliterra")
-    parser.add_argument("--edges", nargs="+", type=float, default=list(DEFAULT_EDGES_M),
-                        help="band edges in metres of ground-truth distance (default: %(default)s)")
+    parser.add_argument("--edges", nargs="+", type=float,
+                        help="band edges in metres of ground-truth distance (default: 0 100 150 200 300 500 and the "
+                             "test's own maximum, 1000 for real SfM depth)")
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
     parser.add_argument("--out", help="write the bands to this JSON file")
     args = parser.parse_args()
@@ -84,7 +66,7 @@ def main() -> None:
     runner.train_all(args.workers)
     docs = {}
     for test in args.tests:
-        docs[test] = score(runner, list(args.models), test, args.edges)
+        docs[test] = distance_scores(runner, list(args.models), test, args.edges)
         print_table(test, docs[test])
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)

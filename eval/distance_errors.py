@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from eval.baselines import BASELINE_NAMES, baseline_prediction
-from eval.evaluate import DepthSource, frames_with_ground_truth, load_ground_truth, sequence_max_depth
+from eval.evaluate import (MIN_SCORED_PIXELS, DepthSource, frames_with_ground_truth, load_ground_truth,
+                           sequence_max_depth)
 from render.sequence import Sequence
 from scenegen.depth_metrics import scaled_pixels, valid_pixels
 from scenegen.errors import UserError
@@ -86,7 +87,9 @@ def distance_errors(sequences: list[Sequence], source: DepthSource, edges: Seq[f
     """Score source band by band over every ground-truth frame of the sequences (pooled over all of them).
 
     Returns ``{"edges": [...], "source": [band records], "baselines": {name: [band records]}}``; the baselines
-    are scored on the pixels the source was (the frame's valid ground truth where the source gave a depth)."""
+    are scored on the pixels the source was (the frame's valid ground truth where the source gave a depth). The
+    frames and pixels are those eval.evaluate scores (max_frames evenly spread, frames with fewer than
+    MIN_SCORED_PIXELS left out), so the bands split the headline's own pixels."""
     edges = check_edges(edges)
     mine = DistanceBands(edges)
     trivial = {b: DistanceBands(edges) for b in BASELINE_NAMES} if baselines else {}
@@ -99,7 +102,7 @@ def distance_errors(sequences: list[Sequence], source: DepthSource, edges: Seq[f
             gt, mask = load_ground_truth(seq, pos)
             pred, pred_valid = source(seq, pos)
             scored = scaled_pixels(pred, gt, mask, max_depth=max_depth, pred_valid=pred_valid)
-            if scored is None:
+            if scored is None or scored[0].size < MIN_SCORED_PIXELS:      # as the headline: the frame is not scored
                 continue
             p, d, _, _ = scored
             mine.add(p, d)
@@ -120,11 +123,12 @@ def distance_errors(sequences: list[Sequence], source: DepthSource, edges: Seq[f
 
 def combine_band_runs(runs: list[list[dict]]) -> list[dict]:
     """Band records of several runs of one source (seeds) -> per band the mean of each figure over the runs that
-    have pixels there, with its sample standard deviation as ``std_seeds`` (absent for a single run)."""
+    have pixels there, with its sample standard deviation as ``std_seeds`` (absent for a single run); ``n_pixels``
+    is the mean count of a run's pixels in the band."""
     out = []
     for records in zip(*runs):
         rec = {"from_m": records[0]["from_m"], "to_m": records[0]["to_m"],
-               "n_pixels": int(sum(r["n_pixels"] for r in records))}
+               "n_pixels": int(round(np.mean([r["n_pixels"] for r in records])))}
         for key in ("delta_1.25", "log_bias", "abs_rel", "rmse_log"):
             values = [r[key] for r in records if key in r]
             if values:

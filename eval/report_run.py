@@ -22,6 +22,7 @@ from eval.plan import Experiment, Plan, plan_references, split_reference
 from eval.plan_data import check_sequences, ensure_datasets, ensure_sequences, fold_folders, sfm_fold_folder
 from eval.report.camera_section import camera_section
 from eval.report.data_section import data_section
+from eval.report.distance_section import distance_section
 from eval.report.features import feature_section
 from eval.report.generalisation import generalisation_section
 from eval.report.matrix_section import gap_numbers, matrix_section
@@ -270,6 +271,7 @@ def run_plan(plan: Plan, log=print, workers: int = 1) -> tuple[dict, dict]:
         "sgbm": sgbm_section(r),
         "realism": realism_section(r),
         "camera": camera_section(r),
+        "distance": distance_section(r),
     }
     doc["headline"] = headline_numbers(doc, plan.matrix)
     doc["qualitative"], qual_arrays = qualitative_section(r, scores["per_image"])

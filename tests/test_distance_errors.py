@@ -73,7 +73,7 @@ def test_runs_combine_into_a_mean_and_a_spread():
           "rmse_log": 0.2}, {"from_m": 100.0, "to_m": 200.0, "n_pixels": 0}]
     b = [dict(a[0], **{"delta_1.25": 0.6, "n_pixels": 30}), {"from_m": 100.0, "to_m": 200.0, "n_pixels": 0}]
     first, empty = combine_band_runs([a, b])
-    assert first["n_pixels"] == 40 and first["delta_1.25"] == pytest.approx(0.7)
+    assert first["n_pixels"] == 20 and first["delta_1.25"] == pytest.approx(0.7)
     assert first["std_seeds"]["delta_1.25"] == pytest.approx(np.std([0.8, 0.6], ddof=1))
     assert empty == {"from_m": 100.0, "to_m": 200.0, "n_pixels": 0}
     assert "std_seeds" not in combine_band_runs([a])[0]

@@ -160,6 +160,15 @@ def test_smoke_report_files_and_numbers(smoke_report):
     assert "matrix/mix50/real_test/delta_1.25" in paths and "baselines/real_test/constant/delta_1.25" in paths
     assert "headline/rows/mix50/real/delta" in paths and "headline/rows/constant/synthetic/delta_std_seeds" in paths
     assert "camera/groups/real_test/experiments/syn/delta_1.25" in paths
+    # Error by distance: the camera study's model on its real test, band by band, over the same pixels as its
+    # headline (every seed's bands add up to the pixels it was scored on), with the trivial predictions beside it.
+    bands = doc["distance"]["tests"]["real_test"]
+    assert [b["n_pixels"] for b in bands["models"]["syn"]["per_seed"][0]] == [
+        b["n_pixels"] for b in bands["models"]["syn"]["bands"]]                 # both seeds see the same photos
+    pixels = sum(b["n_pixels"] for b in bands["models"]["syn"]["bands"])       # a seed's; the camera's: both seeds'
+    assert 2 * pixels == cam["experiments"]["syn"]["n_pixels"]
+    assert any(p.startswith("distance/tests/real_test/models/syn/bands/") for p in paths)
+    assert any(p.startswith("distance/tests/real_test/baselines/ground_plane/bands/") for p in paths)
     # Self-contained: every image is embedded and decodes.
     assert parser.images and all(src.startswith("data:image/png;base64,") for src in parser.images)
     for src in parser.images:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from eval.realism.figures import write_figures as realism_figures
 from eval.report import figures as F
-from eval.report.blocks import Num
+from eval.report.blocks import Num, lookup
 from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 
 HEADLINE = "delta_1.25"
@@ -128,6 +128,35 @@ def camera_blocks(doc: dict) -> list:
             ("table", head, rows)]
 
 
+def distance_blocks(doc: dict) -> list:
+    """The camera study's models on each real target by band of ground-truth distance: δ1.25 ± over seeds and the
+    signed log bias per band, the trivial predictions beside them."""
+    d = doc["distance"]
+    blocks = [("p", [f"Where along the view the camera study's models are right: each photo median-scaled over all "
+                     f"its pixels (as the headline), its pixels then split by ground-truth distance and pooled over "
+                     f"the photos. Per band {HEADLINE}, mean ± standard deviation over seeds, and in brackets the "
+                     f"mean ln(prediction / ground truth): negative where the band is put too near. The trivial "
+                     f"predictions rest on all ground-truth pixels of the same photos."])]
+    for test, t in d["tests"].items():
+        p = f"distance/tests/{test}"
+        columns = [(d["labels"][m], f"{p}/models/{m}/bands") for m in d["models"]]
+        columns += [(b, f"{p}/baselines/{b}/bands") for b in sorted(t["baselines"])]
+        first = t["baselines"][sorted(t["baselines"])[0]]["bands"] if t["baselines"] else t["models"][d["models"][0]]["bands"]
+        rows = []
+        for k, band in enumerate(first):
+            cells = [f"{band['from_m']:g}-{band['to_m']:g} m", Num(f"{columns[-1][1]}/{k}/n_pixels")]
+            for label, path in columns:
+                rec = lookup(doc, f"{path}/{k}")
+                if "delta_1.25" not in rec:
+                    cells.append("-")
+                    continue
+                spread = [" ± ", Num(f"{path}/{k}/std_seeds/{HEADLINE}")] if "std_seeds" in rec else []
+                cells.append([Num(f"{path}/{k}/{HEADLINE}")] + spread + [" (", Num(f"{path}/{k}/log_bias"), ")"])
+            rows.append(cells)
+        blocks += [("p", [f"{test}:"]), ("table", ["distance", "pixels"] + [label for label, _ in columns], rows)]
+    return blocks
+
+
 def group_blocks(doc: dict) -> list:
     """Tests that are sets of worlds (a dataset split): mean over worlds with both spreads, per model."""
     blocks = []
@@ -188,6 +217,8 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
     blocks += group_blocks(doc)
     blocks.append(("figure", "matrix.png", figs["matrix.png"]))
     out.append(("2. Train set x test set", blocks))
+    if doc.get("distance"):
+        out.append(("2b. Where along the view: error by distance", distance_blocks(doc)))
     # 3. generalisation
     g = doc.get("generalisation")
     if g:
