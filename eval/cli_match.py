@@ -119,8 +119,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
                weather: str | None = None) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
-    from eval.match.write_plan import (MATCHED_WORLD, matched_plan, mixture_plan, parse_landscapes,
-                                       weather_settings, with_landscapes, write_plan)
+    from eval.match.write_plan import (MATCHED_WORLD, matched_plan, mixture_plan, parse_landscapes, weather_settings,
+                                       with_landscapes, world_size_setting, write_plan)
     from scenegen.config import load_toml
     from scenegen.dataset.plan import parse_plan
 
@@ -153,7 +153,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness, shares)
     else:
         plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
-    world = {**({} if camera_only else MATCHED_WORLD), **(landscape_mix or {}), **(weather_world or {})}
+    world = {} if camera_only else {**MATCHED_WORLD, **world_size_setting(target, base_raw)}
+    world = {**world, **(landscape_mix or {}), **(weather_world or {})}
     if world:
         plan = with_landscapes(plan, world)
     parse_plan(plan, f"the plan for {out}")            # what is written must be a valid plan

@@ -10,8 +10,9 @@ import pytest
 
 from eval.cli_match import import_commands, match_real, target_labels
 from eval.match.envelope import bank_deg, ground_below, percentiles, pitch_deg, roll_deg
-from eval.match.write_plan import (matched_plan, mixture_plan, parse_landscapes, shared_out, training_size,
-                                   weather_settings, with_landscapes)
+from eval.match.write_plan import (MAX_MATCHED_WORLD_M, matched_plan, matched_world_size, mixture_plan,
+                                   parse_landscapes, shared_out, training_size, weather_settings, with_landscapes,
+                                   world_size_setting)
 from scenegen.camera import look_at
 from scenegen.config import load_toml
 from scenegen.dataset.plan import parse_plan
@@ -159,6 +160,22 @@ def test_weather_puts_every_world_under_the_photos_sky_and_keeps_its_land():
         weather_settings("fog")
 
 
+def test_the_worlds_reach_as_far_as_the_photos_see():
+    # lewis: 95th-percentile depth 717 m at a median pitch of 28.8 deg reaches 628 m over the ground, 1,257 m across:
+    # more than the largest size measured, which it gets
+    lewis = {"depth_m": [101.8, 182.9, 717.2], "pitch_deg": [12.2, 28.8, 38.1]}
+    assert matched_world_size(lewis, 600.0) == MAX_MATCHED_WORLD_M == 1200.0
+    assert world_size_setting(lewis, None) == {"size_m": 1200.0}
+    shallow = {"depth_m": [50.0, 120.0, 400.0], "pitch_deg": [20.0, 30.0, 40.0]}          # 346 m: 693 -> 700 m
+    assert world_size_setting(shallow, {"world": {"canopy_fill": True}}) == {"size_m": 700.0}
+    nadir = {"depth_m": [90.0, 100.0, 120.0], "pitch_deg": [80.0, 88.0, 90.0]}
+    assert world_size_setting(nadir, None) == {}                    # the generator's 600 m already reach
+    assert world_size_setting({"depth_m": None, "pitch_deg": None}, None) == {}        # not measured
+    assert world_size_setting(lewis, {"world": {"size_m": 1500.0}}) == {}              # a base's larger worlds stay
+    plan = with_landscapes(matched_plan({"aspect": 4 / 3, "hfov_deg": 70.0, **lewis}), world_size_setting(lewis, None))
+    assert parse_plan(plan, "the written plan") and plan["world"]["size_m"] == 1200.0
+
+
 def test_bad_inputs_are_one_sentence(tmp_path):
     with pytest.raises(UserError, match="does not exist"):
         match_real([str(tmp_path / "nothing")], str(tmp_path / "p.toml"), log=lambda m: None)
@@ -220,6 +237,7 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
     low, high = plan["flight"]["forward_altitude_m"]
     assert low < ALTITUDE * 1.25 and high > ALTITUDE * 0.75
     assert plan["world"]["canopy_fill"] is True                 # woods as the air sees them in leaf
+    assert plan["world"].get("size_m", 600.0) == matched_world_size(target, 600.0)    # as far as the photos see
     parse_plan(plan, "the written plan")
     synthetic = doc["synthetic"]
     assert synthetic["worlds_flown"] == 2 and synthetic["hfov_deg"] == pytest.approx(HFOV, abs=0.01)

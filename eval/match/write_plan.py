@@ -232,6 +232,35 @@ WEATHER = {
 # on the lewis flights FWD -0.02 on every paired draw of two protocols; BENCHMARKS.md, "A wood's lower canopy").
 MATCHED_WORLD = {"canopy_fill": True}
 
+# The side of a matched plan's worlds. The detailed land (fields, woods, buildings) must reach as far as the photos
+# see, or the network learns that far land is the smooth horizon ring beyond the world and reads the photos' textured
+# far land as near (BENCHMARKS.md "Where the synthetic models fail on lewis: the far land": the 600 m worlds' models
+# put all of lewis beyond 300 m 16-31 % too near; 1,200 m worlds lifted lewis from 0.868 to 0.894 +- 0.011). The
+# photos' reach over the ground is their 95th-percentile depth times the cosine of their median pitch, on either side
+# of the world's centre; at least the generator's own size, at most the largest size measured (1,200 m: rural worlds
+# of 5-8 M triangles that build in 8-16 s, urban 1.3 M in 3 s).
+MAX_MATCHED_WORLD_M = 1200.0
+
+
+def matched_world_size(target: dict, default_m: float) -> float:
+    """The [world] size_m for a target's worlds: twice the photos' far reach over the ground, rounded up to 100 m,
+    within [default_m, MAX_MATCHED_WORLD_M]; default_m where the depth or pitch was not measured."""
+    if not (target.get("depth_m") and target.get("pitch_deg")):
+        return default_m
+    reach = float(target["depth_m"][2]) * math.cos(math.radians(min(max(float(target["pitch_deg"][1]), 0.0), 90.0)))
+    size = math.ceil(2.0 * reach / 100.0) * 100.0
+    return float(min(max(size, default_m), max(MAX_MATCHED_WORLD_M, default_m)))
+
+
+def world_size_setting(target: dict, base: dict | None) -> dict[str, float]:
+    """{"size_m": ...} where the target's worlds must be larger than the base plan's (or the generator's default),
+    else {}: a plan for nadir photos keeps its worlds."""
+    from scenegen.worlds.config import WorldConfig
+
+    own = float((base or {}).get("world", {}).get("size_m", WorldConfig().size_m))
+    size = matched_world_size(target, own)
+    return {"size_m": size} if size > own else {}
+
 
 def weather_settings(weather: str) -> dict[str, object]:
     """The [world] settings that put every world under the weather the photos were taken in (one of WEATHER), instead
