@@ -13,16 +13,15 @@ Models not yet trained are trained first (as `scenegen report` would, reusing fi
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from eval.output import json_ready  # noqa: E402
-from eval.plan import load_plan  # noqa: E402
 from eval.report.matrix_section import HEADLINE, score_tests  # noqa: E402
-from eval.report_run import PlanRunner  # noqa: E402
+from eval.report_run import trained_runner  # noqa: E402
+from scenegen.atomic import atomic_write_json  # noqa: E402
 from scenegen.errors import UserError  # noqa: E402
 
 
@@ -61,21 +60,17 @@ def main() -> None:
                              "last.pt (the end of the run: where a decayed learning rate leaves it)")
     parser.add_argument("--out", help="write the scores (the report's group documents) to this JSON file")
     args = parser.parse_args()
-    plan = load_plan(args.plan, args.budget)
-    plan.narrow(args.models, args.tests)
-    runner = PlanRunner(plan)
+    runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers)
     runner.flip_average |= args.flip_average            # on where the budget or the command asks for it
     runner.score_last = args.checkpoint == "last"
-    runner.prepare_data()
-    runner.train_all(args.workers)
     scores = score_tests(runner, list(args.models), list(args.tests))
     print_tables(scores["groups"], list(args.models))
     if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        doc = {"plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
-               "tests": args.tests, "flip_average": runner.flip_average,
-               "checkpoint": args.checkpoint, "groups": scores["groups"]}
-        Path(args.out).write_text(json.dumps(json_ready(doc), indent=1))
+        plan = runner.plan
+        atomic_write_json(args.out, json_ready({
+            "plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
+            "tests": args.tests, "flip_average": runner.flip_average, "checkpoint": args.checkpoint,
+            "groups": scores["groups"]}))
         print(f"\nwrote {args.out}")
 
 

@@ -13,16 +13,15 @@ Models not yet trained are trained first (as `scenegen report` would, reusing fi
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from eval.output import json_ready  # noqa: E402
-from eval.plan import load_plan  # noqa: E402
 from eval.report.distance_section import distance_scores  # noqa: E402
-from eval.report_run import PlanRunner  # noqa: E402
+from eval.report_run import trained_runner  # noqa: E402
+from scenegen.atomic import atomic_write_json  # noqa: E402
 from scenegen.errors import UserError  # noqa: E402
 
 
@@ -59,20 +58,15 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
     parser.add_argument("--out", help="write the bands to this JSON file")
     args = parser.parse_args()
-    plan = load_plan(args.plan, args.budget)
-    plan.narrow(args.models, args.tests)
-    runner = PlanRunner(plan)
-    runner.prepare_data()
-    runner.train_all(args.workers)
+    runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers)
     docs = {}
     for test in args.tests:
         docs[test] = distance_scores(runner, list(args.models), test, args.edges)
         print_table(test, docs[test])
     if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        doc = {"plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
-               "tests": docs}
-        Path(args.out).write_text(json.dumps(json_ready(doc), indent=1))
+        plan = runner.plan
+        atomic_write_json(args.out, json_ready({"plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds,
+                                                "models": args.models, "tests": docs}))
         print(f"\nwrote {args.out}")
 
 
