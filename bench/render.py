@@ -13,6 +13,7 @@ which compares settings fairly on a machine shared with other work.
     .venv/bin/python bench/render.py --flight-preset oblique-photo           # the photo-flight envelopes
     .venv/bin/python bench/render.py --scenes rural --landscape forest       # every rural world one landscape
     .venv/bin/python bench/render.py --scenes rural --landscape forest --canopy-fill   # with its woods' lower canopy
+    .venv/bin/python bench/render.py --scenes rural --landscape forest --canopy-fill --world-size 1200   # 1,200 m across
 
 Each row also records the machine's load average (1 minute) before and after it: the machine is shared,
 and a wall time means something only next to how busy the cores were.
@@ -115,7 +116,8 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
     intr = Intrinsics.from_fov(args.hfov_deg, width, height)
     t = time.perf_counter()
     world = single_landscape(args.landscape) if args.landscape else WorldConfig()
-    spec = build_world(scene, args.seed, dataclasses.replace(world, canopy_fill=args.canopy_fill))
+    world = dataclasses.replace(world, canopy_fill=args.canopy_fill, size_m=args.world_size or world.size_m)
+    spec = build_world(scene, args.seed, world)
     world_s = time.perf_counter() - t
     from scenegen.trajectories.config import FlightConfig
     from scenegen.trajectories.presets import apply_flight_preset
@@ -158,6 +160,7 @@ def bench_one(args, scene: str, trajectory: str) -> dict:
         "frames": len(walls), "peak_rss_mb": _peak_rss_mb(), "load_before": load_before,
         "load_after": os.getloadavg()[0], "flight_preset": args.flight_preset, "landscape": args.landscape,
         "canopy_fill": args.canopy_fill,
+        "world_size_m": args.world_size or None,
     }
     for name in ("sync", "trace", "write", "read"):
         row[f"{name}_s"] = _median([p[name] for p in phases[steady]]) if phases else float("nan")
@@ -197,6 +200,8 @@ def main(argv: list[str] | None = None) -> None:
                              "construction)")
     parser.add_argument("--canopy-fill", action="store_true", help="the worlds' woods with their lower canopy "
                         "([world] canopy_fill)")
+    parser.add_argument("--world-size", type=float, default=0.0, help="the worlds' side in metres ([world] size_m; "
+                        "0: the generator's 600 m)")
     parser.add_argument("--flight-preset", default="default", help="flight envelope (scenegen/trajectories/presets.py)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                         help="change a RenderSettings field (repeatable), e.g. --set samples=4")

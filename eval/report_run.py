@@ -196,29 +196,41 @@ class PlanRunner:
         """Train every experiment for every seed. Runs whose --init or teacher is not trained yet wait for a later
         wave; within a wave up to `workers` runs train at once, each in a process of its own with an equal share of
         the cores (a run's numbers do not depend on what else runs; its thread count may change them in the
-        last digits)."""
+        last digits). A finished run is taken at once, so the runs that start from it join the same wave."""
         todo = [(n, i) for i in range(len(self.plan.seeds)) for n in self.plan.experiments]
         while todo:
-            ready = [k for k in todo if all((dep, k[1]) in self.checkpoints
-                                            for dep in self.plan.experiments[k[0]].depends_on())]
+            jobs = self._wave(todo)
+            if not jobs:
+                raise RuntimeError(f"runs wait on each other: {sorted(todo)}")
             if workers <= 1:
-                for key in ready:
-                    self.checkpoint(*key)
+                for key, cfg in jobs.items():
+                    self.checkpoints[key] = run_training(cfg)
             else:
-                jobs = {}
-                for key in ready:
-                    job = self._job(*key)
-                    if isinstance(job, Path):
-                        self.checkpoints[key] = job
-                    else:
-                        jobs[key] = job
-                if jobs:
-                    threads = max(1, (os.cpu_count() or 1) // workers)
-                    with training_pool(min(workers, len(jobs)), threads) as pool:
-                        futures = {key: pool.submit(run_training, cfg) for key, cfg in jobs.items()}
-                        for key, future in futures.items():
-                            self.checkpoints[key] = future.result()
-            todo = [k for k in todo if k not in ready]
+                threads = max(1, (os.cpu_count() or 1) // workers)
+                with training_pool(min(workers, len(jobs)), threads) as pool:
+                    futures = {key: pool.submit(run_training, cfg) for key, cfg in jobs.items()}
+                    for key, future in futures.items():
+                        self.checkpoints[key] = future.result()
+            todo[:] = [k for k in todo if k not in jobs]
+
+    def _wave(self, todo: list[tuple[str, int]]) -> dict:
+        """The runs of `todo` that can train now (their --init and teacher trained); finished runs are recorded as
+        checkpoints and leave `todo` on the way, until no more become ready."""
+        jobs: dict = {}
+        changed = True
+        while changed:
+            changed = False
+            for key in [k for k in todo if k not in jobs]:
+                if not all((dep, key[1]) in self.checkpoints for dep in self.plan.experiments[key[0]].depends_on()):
+                    continue
+                job = self._job(*key)
+                if isinstance(job, Path):
+                    self.checkpoints[key] = job
+                    todo.remove(key)
+                    changed = True
+                else:
+                    jobs[key] = job
+        return jobs
 
     def predictor(self, name: str, i: int = 0):
         from train.inference import load_predictor
