@@ -201,7 +201,9 @@ class PlanRunner:
         while todo:
             jobs = self._wave(todo)
             if not jobs:
-                raise RuntimeError(f"runs wait on each other: {sorted(todo)}")
+                if todo:
+                    raise RuntimeError(f"runs wait on each other: {sorted(todo)}")
+                break
             if workers <= 1:
                 for key, cfg in jobs.items():
                     self.checkpoints[key] = run_training(cfg)

@@ -44,6 +44,13 @@ def test_a_finished_start_lets_its_fine_tunings_join_the_first_wave(monkeypatch)
     assert runner.checkpoints[("start", 1)] == Path("/runs/start/1/best.pt")      # reused, not trained
 
 
+def test_a_plan_trained_already_trains_nothing(monkeypatch):
+    monkeypatch.setattr(report_run, "run_training", lambda cfg: pytest.fail(f"trained {cfg}"))
+    runner = fake_runner({"start": FakeExperiment(), "ft": FakeExperiment(["start"])}, finished={"start", "ft"})
+    runner.train_all(workers=2)
+    assert runner.checkpoints[("ft", 1)] == Path("/runs/ft/1/best.pt")
+
+
 def test_runs_that_wait_on_each_other_are_an_error():
     runner = fake_runner({"a": FakeExperiment(["b"]), "b": FakeExperiment(["a"])}, finished=set(), seeds=(0,))
     with pytest.raises(RuntimeError, match="runs wait on each other"):
