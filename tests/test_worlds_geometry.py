@@ -59,6 +59,21 @@ def test_height_grid_is_tight(kind):
     assert np.median(excess) < 0.5
 
 
+@pytest.mark.parametrize("kind", KINDS)
+def test_height_grid_is_the_same_whatever_its_chunks(kind, monkeypatch):
+    """height_grid works through each object's triangles in chunks; every step is a maximum, so any chunk size gives
+    the same grid to the bit (here chunks of 1,000 triangles against one chunk per object)."""
+    import scenegen.worlds.heights as heights
+
+    spec = world(kind, 0)
+    args = (spec.objects, spec.extent, spec.heights.cell_m)
+    monkeypatch.setattr(heights, "CHUNK_TRIANGLES", 1 << 40)
+    whole = heights.height_grid(*args)
+    monkeypatch.setattr(heights, "CHUNK_TRIANGLES", 1000)
+    assert max(len(o.faces) for o in spec.objects) > 1000
+    assert np.array_equal(heights.height_grid(*args).heights, whole.heights)
+
+
 def test_rasterize_max_covers_large_triangles():
     grid = np.full((10, 10), -1.0)
     tri = np.array([[[0.5, 0.5, 1.0], [19.5, 0.5, 2.0], [0.5, 19.5, 3.0]]])

@@ -12,6 +12,8 @@ from scipy.ndimage import maximum_filter
 
 from scenegen.spec import HeightGrid, MeshObject
 
+CHUNK_TRIANGLES = 1 << 16
+
 
 def subdivision_lattice(k: int) -> np.ndarray:
     """Barycentric (b, c) weights of the k*k sub-triangles that tile a triangle: (k*k, 3, 2)."""
@@ -125,19 +127,26 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
         if not len(o.faces):
             continue
         faceted = len(o.vertices) == 3 * len(o.faces) and np.array_equal(o.faces.reshape(-1), np.arange(len(o.vertices)))
-        tri = o.vertices.reshape(-1, 3, 3) if faceted else o.vertices[o.faces]
-        lo, hi = _corner_bounds(tri)
-        # what lies wholly outside the extent (the horizon ring) must not raise the border cells
-        inside = (hi[:, 0] > xmin) & (lo[:, 0] < xmax) & (hi[:, 1] > ymin) & (lo[:, 1] < ymax)
-        small = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]) <= cell_m
-        if inside.all() and small.all():
+        # in chunks: the temporaries of a whole 8 M-triangle world (its corners alone 0.6 GB) cost more in fresh pages
+        # than the arithmetic; every step is a maximum, so the grid is the same to the bit whatever the chunking
+        pieces, all_small = [], True
+        for start in range(0, len(o.faces), CHUNK_TRIANGLES):
+            tri = (o.vertices[3 * start:3 * (start + CHUNK_TRIANGLES)].reshape(-1, 3, 3) if faceted
+                   else o.vertices[o.faces[start:start + CHUNK_TRIANGLES]])
+            lo, hi = _corner_bounds(tri)
+            # what lies wholly outside the extent (the horizon ring) must not raise the border cells
+            inside = (hi[:, 0] > xmin) & (lo[:, 0] < xmax) & (hi[:, 1] > ymin) & (lo[:, 1] < ymax)
+            small = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]) <= cell_m
+            all_small &= bool(inside.all() and small.all())
+            pieces.append(tri[inside])
+        if all_small:
             _raise_at_vertices(points, xmin, ymin, cell_m, o.vertices)
         else:
-            large.append(tri[inside])
+            large += pieces
     # a triangle no wider than a cell touches only cells next to the cells of its corners
     grid = np.maximum(grid, maximum_filter(points, size=3, mode="nearest"))
-    if large:
-        rasterize_max(grid, xmin, ymin, cell_m, np.concatenate(large))
+    for tri in large:
+        rasterize_max(grid, xmin, ymin, cell_m, tri)
     # float32 storage: round up so the stored value is never below the float64 geometry
     stored = grid.astype(np.float32)
     stored = np.where(stored < grid, np.nextafter(stored, np.float32(np.inf)), stored).astype(np.float32)
