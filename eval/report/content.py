@@ -129,31 +129,32 @@ def camera_blocks(doc: dict) -> list:
 
 
 def distance_blocks(doc: dict) -> list:
-    """The camera study's models on each real target by band of ground-truth distance: δ1.25 ± over seeds and the
-    signed log bias per band, the trivial predictions beside them."""
+    """The camera study's models on each real target by band of ground-truth distance, a row per model and per trivial
+    prediction: δ1.25 ± over seeds and, in brackets, the signed log bias of each band."""
     d = doc["distance"]
     blocks = [("p", [f"Where along the view the camera study's models are right: each photo median-scaled over all "
                      f"its pixels (as the headline), its pixels then split by ground-truth distance and pooled over "
                      f"the photos. Per band {HEADLINE}, mean ± standard deviation over seeds, and in brackets the "
                      f"mean ln(prediction / ground truth): negative where the band is put too near. The trivial "
-                     f"predictions rest on all ground-truth pixels of the same photos."])]
+                     f"predictions rest on all ground-truth pixels of the same photos; 'pixels' counts those of one "
+                     f"seed (a model of another aspect sees a centre crop of each photo, so fewer)."])]
     for test, t in d["tests"].items():
         p = f"distance/tests/{test}"
-        columns = [(d["labels"][m], f"{p}/models/{m}/bands") for m in d["models"]]
-        columns += [(b, f"{p}/baselines/{b}/bands") for b in sorted(t["baselines"])]
-        first = t["baselines"][sorted(t["baselines"])[0]]["bands"] if t["baselines"] else t["models"][d["models"][0]]["bands"]
-        rows = []
-        for k, band in enumerate(first):
-            cells = [f"{band['from_m']:g}-{band['to_m']:g} m", Num(f"{columns[-1][1]}/{k}/n_pixels")]
-            for label, path in columns:
-                rec = lookup(doc, f"{path}/{k}")
+        rows_of = [(f"{d['labels'][m]} ({m})", f"{p}/models/{m}/bands") for m in d["models"]]
+        rows_of += [(f"trivial: {b}", f"{p}/baselines/{b}/bands") for b in sorted(t["baselines"])]
+        bands = lookup(doc, rows_of[0][1])
+        head = ["prediction"] + [f"{b['from_m']:g}-{b['to_m']:g} m" for b in bands]
+        rows = [["pixels"] + [Num(f"{rows_of[-1][1]}/{k}/n_pixels") for k in range(len(bands))]]
+        for label, path in rows_of:
+            cells = [label]
+            for k, rec in enumerate(lookup(doc, path)):
                 if "delta_1.25" not in rec:
                     cells.append("-")
                     continue
                 spread = [" ± ", Num(f"{path}/{k}/std_seeds/{HEADLINE}")] if "std_seeds" in rec else []
                 cells.append([Num(f"{path}/{k}/{HEADLINE}")] + spread + [" (", Num(f"{path}/{k}/log_bias"), ")"])
             rows.append(cells)
-        blocks += [("p", [f"{test}:"]), ("table", ["distance", "pixels"] + [label for label, _ in columns], rows)]
+        blocks += [("p", [f"{test}:"]), ("table", head, rows)]
     return blocks
 
 
