@@ -138,11 +138,11 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
             inside = (hi[:, 0] > xmin) & (lo[:, 0] < xmax) & (hi[:, 1] > ymin) & (lo[:, 1] < ymax)
             small = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]) <= cell_m
             all_small &= bool(inside.all() and small.all())
-            pieces.append(tri[inside])
+            pieces.append((tri, inside))          # selected only if the object turns out to need it
         if all_small:
             _raise_at_vertices(points, xmin, ymin, cell_m, o.vertices)
         else:
-            large += pieces
+            large += [tri[inside] for tri, inside in pieces]
     # a triangle no wider than a cell touches only cells next to the cells of its corners
     grid = np.maximum(grid, maximum_filter(points, size=3, mode="nearest"))
     for tri in large:
