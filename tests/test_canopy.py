@@ -11,6 +11,7 @@ import trimesh
 from shapely.geometry import box
 
 from scenegen.worlds import build_world
+from scenegen.worlds import canopy
 from scenegen.worlds.canopy import canopy_fill
 from scenegen.worlds.config import single_landscape
 from scenegen.worlds.terrain import make_terrain
@@ -97,3 +98,22 @@ def test_a_world_with_the_fill_keeps_everything_else_and_adds_it_to_its_woods():
             assert a.material == b.material and np.array_equal(a.vertices, b.vertices), a.name
         assert filled.materials == plain.materials and filled.sun == plain.sun
         assert not any(o.name.startswith("canopy_") for o in plain.objects)
+
+
+def test_the_lift_is_the_highest_profile_of_any_tree_over_each_cell(monkeypatch):
+    """_lift_over_ground visits each tree's window of cells, many trees a pass; the same lift from every tree over
+    every cell of the grid (no window, no batching)."""
+    terrain, xy, kinds, age = _wood(4, True)
+    trees = np.array([k != "bush" for k in kinds])
+    xy, kinds, age = xy[trees], kinds[trees], age[trees]
+    xs, ys = np.linspace(0.0, 80.0, 54), np.linspace(0.0, 60.0, 41)
+    level, radius, fall = canopy._expected_crowns(kinds, age)
+    gx, gy = np.meshgrid(xs, ys)
+    d = np.hypot(gx[..., None] - xy[:, 0], gy[..., None] - xy[:, 1])          # (rows, cols, trees)
+    dome = level - fall * (d / radius) ** 2
+    skirt = (level - fall) * (1.0 - (d - radius) / canopy.SKIRT_M)
+    expected = np.where(d <= radius, dome, np.where(d <= radius + canopy.SKIRT_M, skirt, 0.0)).max(axis=-1)
+    for per_pass in (1, 7, 1024):
+        monkeypatch.setattr(canopy, "TREES_PER_PASS", per_pass)
+        lift = canopy._lift_over_ground(xy, kinds, age, xs, ys, gx.shape)
+        np.testing.assert_allclose(lift, np.maximum(expected, 0.0), rtol=0, atol=1e-12)

@@ -29,15 +29,18 @@ MIN_LIFT_M = 0.05      # cells whose corners are all this close to the ground ar
 # how far up its crown (0 = the crown's base, 1 = the top) the fill stands under a tree of each form: conifers
 # narrow upwards, so their fill stays lower to leave the cones standing clear of it
 FILL_LEVEL = {"broadleaf": 0.6, "columnar": 0.5, "conifer": 0.4, "pine": 0.45}
+TREES_PER_PASS = 1024  # _lift_over_ground's batch: bounds its temporaries to ~TREES_PER_PASS x 400 cells
 
 
 def _expected_crowns(kinds: np.ndarray, age: np.ndarray):
     """Per tree: (fill level above the ground, crown radius, the dome's fall), from the species' mean size
     (build_trees draws each tree's own size; the fill needs only where the crowns are, not their exact tops)."""
-    height = np.array([np.mean(SPECIES[k].height_m) for k in kinds]) * age
-    radius = 0.5 * height * np.array([np.mean(SPECIES[k].crown_width) for k in kinds])
-    base = height * np.array([SPECIES[k].crown_base for k in kinds])
-    level = np.array([FILL_LEVEL[SPECIES[k].form] for k in kinds])
+    names, index = np.unique(kinds, return_inverse=True)        # a few species for thousands of trees
+    species = [SPECIES[k] for k in names]
+    height = np.array([np.mean(s.height_m) for s in species])[index] * age
+    radius = 0.5 * height * np.array([np.mean(s.crown_width) for s in species])[index]
+    base = height * np.array([s.crown_base for s in species])[index]
+    level = np.array([FILL_LEVEL[s.form] for s in species])[index]
     depth = height - base
     return base + level * depth, radius, DOME_FALL * depth
 
@@ -71,26 +74,27 @@ def _lift_over_ground(xy, kinds, age, xs, ys, shape) -> np.ndarray:
     """(rows, cols) height of the fill above the ground: the highest dome or skirt of any tree over each vertex.
 
     Written by hand: a union of per-tree height profiles on a grid (a 2-D max-splat) is not a mesh or image
-    operation any of the project's libraries offers; each tree's window of cells is visited at once."""
+    operation any of the project's libraries offers; the windows of many trees are visited in one pass."""
     level, radius, fall = _expected_crowns(kinds, age)
     lift = np.zeros(shape)
     reach = int(np.ceil((radius.max() + SKIRT_M) / CELL_M))
+    dr, dc = (a.ravel() for a in np.mgrid[-reach:reach + 1, -reach:reach + 1])
     col0 = np.rint((xy[:, 0] - xs[0]) / CELL_M).astype(np.int64)
     row0 = np.rint((xy[:, 1] - ys[0]) / CELL_M).astype(np.int64)
-    for dr in range(-reach, reach + 1):
-        for dc in range(-reach, reach + 1):
-            r, c = row0 + dr, col0 + dc
-            inside = (r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1])
-            if not inside.any():
-                continue
-            r, c = r[inside], c[inside]
-            d = np.hypot(xs[c] - xy[inside, 0], ys[r] - xy[inside, 1])
-            rad = radius[inside]
-            rim = level[inside] - fall[inside]
-            dome = level[inside] - fall[inside] * (d / rad) ** 2
-            skirt = rim * (1.0 - (d - rad) / SKIRT_M)
-            h = np.where(d <= rad, dome, np.where(d <= rad + SKIRT_M, skirt, 0.0))
-            np.maximum.at(lift, (r, c), h)
+    # every tree's whole window at once, TREES_PER_PASS trees at a time (the window of a large crown is ~400 cells)
+    for t in range(0, len(xy), TREES_PER_PASS):
+        tree = slice(t, t + TREES_PER_PASS)
+        r, c = row0[tree, None] + dr[None], col0[tree, None] + dc[None]
+        inside = (r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1])
+        which = np.broadcast_to(np.arange(t, t + r.shape[0])[:, None], r.shape)[inside]
+        r, c = r[inside], c[inside]
+        d = np.hypot(xs[c] - xy[which, 0], ys[r] - xy[which, 1])
+        rad = radius[which]
+        rim = level[which] - fall[which]
+        dome = level[which] - fall[which] * (d / rad) ** 2
+        skirt = rim * (1.0 - (d - rad) / SKIRT_M)
+        h = np.where(d <= rad, dome, np.where(d <= rad + SKIRT_M, skirt, 0.0))
+        np.maximum.at(lift, (r, c), h)
     return lift
 
 
