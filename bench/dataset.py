@@ -12,6 +12,7 @@ the machine was shared.
     .venv/bin/python bench/dataset.py                          # everything (about 25 minutes on 2 cores)
     .venv/bin/python bench/dataset.py --no-memory --repeat 2
     .venv/bin/python bench/dataset.py --only short-long --tasks-per-process 1    # as every task was a fresh process
+    .venv/bin/python bench/dataset.py --only throughput --plan short     # the throughput rows on the 24 short flights
 
 "Short against long" renders 24 sequences of 6 frames (default worlds, 192x96, 8 samples, every scene kind
 with every trajectory kind) on 2 workers and one sequence of 144 frames of the same settings on 1: the
@@ -133,6 +134,21 @@ def memory_over_sequences(tmp: Path, tasks_per_process: int) -> dict[int, float]
     return samples
 
 
+def throughput_plan(name: str, tmp: Path) -> Path:
+    """The plan file of the throughput rows: 'tiny', 'short' or a path (which must not ask for resources: the
+    one-worker Ray row adds its own)."""
+    if name == "tiny":
+        return TINY
+    if name == "short":
+        path = tmp / "short-throughput.toml"
+        path.write_text(SHORT_FLIGHTS)
+        return path
+    path = Path(name)
+    if not path.is_file() or "[resources]" in path.read_text():
+        raise SystemExit(f"--plan {name}: not tiny, short or a plan file without a [resources] table")
+    return path
+
+
 def short_against_long(tmp: Path, **options) -> None:
     short, long = tmp / "short.toml", tmp / "long.toml"
     short.write_text(SHORT_FLIGHTS)
@@ -159,20 +175,26 @@ def main() -> None:
                         help="run only these parts (repeatable; default: all)")
     parser.add_argument("--tasks-per-process", type=int, default=None,
                         help="sequences per worker process (default: scenegen dataset's; 1: a fresh process each)")
+    parser.add_argument("--plan", default="tiny",
+                        help="the plan of the throughput rows: tiny (plans/tiny.toml, 8 uneven sequences: a run ends "
+                             "with one worker idle, which caps its parallel efficiency), short (the 24 sequences of 6 "
+                             "frames of 'short against long') or a plan file without a [resources] table")
     args = parser.parse_args()
     parts = set(args.only or ["throughput", "short-long", "memory", "many"]) - ({"memory"} if args.no_memory else set())
     options = {} if args.tasks_per_process is None else {"tasks_per_process": args.tasks_per_process}
     with tempfile.TemporaryDirectory(prefix="bench-dataset-") as name:
         tmp = Path(name)
-        one_at_a_time = tmp / "tiny-ray-1.toml"
-        one_at_a_time.write_text(TINY.read_text() + "\n[resources]\ncpus = 2.0\n")
-        configs = [("local", 1, TINY, 1, False), ("local", 2, TINY, 2, False),
-                   ("Ray local", 1, one_at_a_time, None, True), ("Ray local", 2, TINY, None, True)]
+        plan = throughput_plan(args.plan, tmp)
+        one_at_a_time = tmp / "ray-1.toml"
+        one_at_a_time.write_text(plan.read_text() + "\n[resources]\ncpus = 2.0\n")
+        configs = [("local", 1, plan, 1, False), ("local", 2, plan, 2, False),
+                   ("Ray local", 1, one_at_a_time, None, True), ("Ray local", 2, plan, None, True)]
         rows = {}
-        for where, n, plan, workers, ray in configs if "throughput" in parts else []:
-            runs = [throughput(plan, workers, ray, tmp, **options) for _ in range(args.repeat)]
+        for where, n, plan_file, workers, ray in configs if "throughput" in parts else []:
+            runs = [throughput(plan_file, workers, ray, tmp, **options) for _ in range(args.repeat)]
             rows[(where, n)] = min(runs, key=lambda r: r["wall_s"])
         if rows:
+            print(f"plan: {args.plan}")
             print("| executor | workers | sequences x frames | wall s | frames/s | parallel efficiency | load before |")
             print("|---|---|---|---|---|---|---|")
         for (where, n), r in rows.items():
