@@ -7,6 +7,8 @@ on every ground-truth pixel of the same frames.
         --out reports/error-by-distance-lewis.json
 
 A folded real test (`lewis`) scores seed i on its test fold i, as the report does; `lewis:all` scores every photo.
+`--band-by level_ground` sorts the pixels into bands by the level ground of the camera's attitude instead of by
+their noisy SfM distance (eval/distance_errors.py says why).
 Models not yet trained are trained first (as `scenegen report` would, reusing finished runs).
 """
 
@@ -18,6 +20,7 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
+from eval.distance_errors import BAND_KEYS  # noqa: E402
 from eval.output import json_ready  # noqa: E402
 from eval.report.distance_section import distance_scores  # noqa: E402
 from eval.report_run import trained_runner  # noqa: E402
@@ -37,7 +40,8 @@ def print_table(test: str, doc: dict) -> None:
     """One row per band: pixels, then each model's and each trivial prediction's δ1.25 (± over seeds) and bias."""
     columns = [(m, doc["models"][m]["bands"]) for m in doc["models"]] + \
               [(b, doc["baselines"][b]["bands"]) for b in sorted(doc["baselines"])]
-    print(f"\n{test}: δ1.25 by ground-truth distance (mean ± std over seeds; in brackets the mean ln(pred / gt) "
+    by = "ground-truth distance" if doc.get("band_by", "truth") == "truth" else "the level ground's distance"
+    print(f"\n{test}: δ1.25 by {by} (mean ± std over seeds; in brackets the mean ln(pred / gt) "
           "after median scaling, negative = too near)")
     print("| band (m) | pixels | " + " | ".join(name for name, _ in columns) + " |")
     print("|---" * (2 + len(columns)) + "|")
@@ -55,13 +59,16 @@ def main() -> None:
     parser.add_argument("--edges", nargs="+", type=float,
                         help="band edges in metres of ground-truth distance (default: 0 100 150 200 300 500 and the "
                              "test's own maximum, 1000 for real SfM depth)")
+    parser.add_argument("--band-by", choices=BAND_KEYS, default="truth",
+                        help="what sorts the pixels into bands: their ground-truth distance, or the distance the level "
+                             "ground of the camera's attitude gives them (blind to the noise of the truth)")
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
     parser.add_argument("--out", help="write the bands to this JSON file")
     args = parser.parse_args()
     runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers)
     docs = {}
     for test in args.tests:
-        docs[test] = distance_scores(runner, list(args.models), test, args.edges)
+        docs[test] = distance_scores(runner, list(args.models), test, args.edges, args.band_by)
         print_table(test, docs[test])
     if args.out:
         plan = runner.plan

@@ -10,6 +10,13 @@ own pixels and errors. Within a band the pixels of all frames are pooled (a band
 one photo and thousands of another; a mean over frames would weigh the few as much as the many).
 
 Next to the source the trivial predictions (eval.baselines) are scored the same way on the same pixels.
+
+Which band a pixel falls in is by default its ground-truth distance. Where the truth is noisy (SfM depth of the far
+land, triangulated from short baselines) that sorting is biased: a pixel whose truth came out too far lands in a far
+band, so every smooth source looks too near in the far bands and too far in the near ones, the exact answer
+included. ``band_by="level_ground"`` sorts the pixels instead by where the level ground of the camera's attitude
+puts them (median-scaled to the frame's truth: a function of the pixel's ray and the frame alone, blind to the noise
+of any one point); the pixels at and above its horizon are left out.
 """
 
 from __future__ import annotations
@@ -23,10 +30,11 @@ from eval.baselines import BASELINE_NAMES, baseline_prediction
 from eval.evaluate import (MIN_SCORED_PIXELS, DepthSource, frames_with_ground_truth, load_ground_truth,
                            sequence_max_depth)
 from render.sequence import Sequence
-from scenegen.depth_metrics import scaled_pixels, valid_pixels
+from scenegen.depth_metrics import median_scale_factor, resize_depth, scaled_pixels, valid_pixels
 from scenegen.errors import UserError
 
 DEFAULT_EDGES_M = (0.0, 100.0, 150.0, 200.0, 300.0, 500.0, 1000.0)
+BAND_KEYS = ("truth", "level_ground")
 
 
 def check_edges(edges: Seq[float]) -> tuple[float, ...]:
@@ -55,9 +63,10 @@ class DistanceBands:
         self.n = np.zeros(bands, np.int64)
         self.within, self.log_sum, self.log_sq_sum, self.rel_sum = (np.zeros(bands) for _ in range(4))
 
-    def add(self, pred: np.ndarray, gt: np.ndarray) -> None:
-        """Pool matching 1-D arrays of (already scaled) predicted and true depths into their bands."""
-        band = np.digitize(gt, self.edges) - 1
+    def add(self, pred: np.ndarray, gt: np.ndarray, key: np.ndarray | None = None) -> None:
+        """Pool matching 1-D arrays of (already scaled) predicted and true depths into their bands: the bands of
+        ``key`` (a distance per pixel, inf to leave a pixel out), by default of the true depth."""
+        band = np.digitize(gt if key is None else key, self.edges) - 1
         inside = (band >= 0) & (band < self.n.size)
         band, p, d = band[inside], pred[inside], gt[inside]
         log_ratio = np.log(p / d)
@@ -82,15 +91,33 @@ class DistanceBands:
         return out
 
 
+def level_ground_key(seq: Sequence, position: int, gt: np.ndarray, valid: np.ndarray, max_depth: float) -> np.ndarray:
+    """(H, W) the distance the level ground of the frame's attitude puts each pixel at, median-scaled to the truth on
+    ``valid`` (what the level_ground baseline predicts); inf at and above its horizon."""
+    level = baseline_prediction("level_ground", gt, valid, max_depth, seq.intrinsics.K,
+                                seq.frames[position].camera_to_world)
+    if level is None:
+        raise UserError(f"{seq.folder}: banding by the level ground needs every frame's camera pose, and frame "
+                        f"{position} has none")
+    level = level.astype(np.float64)
+    horizon = level >= max_depth
+    scale = median_scale_factor(level[valid & ~horizon], gt[valid & ~horizon].astype(np.float64)) \
+        if (valid & ~horizon).any() else 1.0
+    return np.where(horizon, np.inf, level * scale)
+
+
 def distance_errors(sequences: list[Sequence], source: DepthSource, edges: Seq[float] = DEFAULT_EDGES_M,
-                    max_frames: int = 0, baselines: bool = True) -> dict:
+                    max_frames: int = 0, baselines: bool = True, band_by: str = "truth") -> dict:
     """Score source band by band over every ground-truth frame of the sequences (pooled over all of them).
 
-    Returns ``{"edges": [...], "source": [band records], "baselines": {name: [band records]}}``; the baselines
-    are scored on the pixels the source was (the frame's valid ground truth where the source gave a depth). The
-    frames and pixels are those eval.evaluate scores (max_frames evenly spread, frames with fewer than
-    MIN_SCORED_PIXELS left out), so the bands split the headline's own pixels."""
+    Returns ``{"edges": [...], "band_by": ..., "source": [band records], "baselines": {name: [band records]}}``; the
+    baselines are scored on the pixels the source was (the frame's valid ground truth where the source gave a
+    depth). The frames and pixels are those eval.evaluate scores (max_frames evenly spread, frames with fewer than
+    MIN_SCORED_PIXELS left out), so with ``band_by="truth"`` the bands split the headline's own pixels; with
+    ``"level_ground"`` the pixels are banded by level_ground_key (see the module's docstring)."""
     edges = check_edges(edges)
+    if band_by not in BAND_KEYS:
+        raise UserError(f"pixels are banded by one of {', '.join(BAND_KEYS)}, not {band_by!r}")
     mine = DistanceBands(edges)
     trivial = {b: DistanceBands(edges) for b in BASELINE_NAMES} if baselines else {}
     for seq in sequences:
@@ -104,20 +131,23 @@ def distance_errors(sequences: list[Sequence], source: DepthSource, edges: Seq[f
             scored = scaled_pixels(pred, gt, mask, max_depth=max_depth, pred_valid=pred_valid)
             if scored is None or scored[0].size < MIN_SCORED_PIXELS:      # as the headline: the frame is not scored
                 continue
-            p, d, _, _ = scored
-            mine.add(p, d)
-            if not trivial:
-                continue
             seen = valid_pixels(gt, mask, max_depth)
             if pred_valid is not None:
                 seen &= pred_valid
+            key = None
+            if band_by == "level_ground":
+                resized = resize_depth(pred, *gt.shape)
+                key_image = level_ground_key(seq, pos, gt, seen, max_depth)
+                key = key_image[seen & np.isfinite(resized) & (resized > 0)]    # scaled_pixels' pixels, its order
+            p, d, _, _ = scored
+            mine.add(p, d, key)
             for name, bands in trivial.items():
                 pred_b = baseline_prediction(name, gt, seen, max_depth, seq.intrinsics.K,
                                              seq.frames[pos].camera_to_world)
                 scored_b = None if pred_b is None else scaled_pixels(pred_b, gt, seen, max_depth=max_depth)
                 if scored_b is not None:
-                    bands.add(*scored_b[:2])
-    return {"edges": list(edges), "source": mine.to_json(),
+                    bands.add(*scored_b[:2], None if key is None else key_image[seen])
+    return {"edges": list(edges), "band_by": band_by, "source": mine.to_json(),
             "baselines": {name: bands.to_json() for name, bands in trivial.items()}}
 
 

@@ -1,11 +1,12 @@
 """Depth error by distance (eval/distance_errors.py) on a sequence with a known answer: a source exact on the near
 ground and half the truth on the far land lands each error in its own band, with the sign of its bias; the bands
 split the headline metric's own pixels; the trivial predictions are scored on the pixels the source covered; bad
-bands get one sentence."""
+bands get one sentence; banded by the level ground, a noisy truth no longer makes an exact source look biased."""
 
 import numpy as np
 import pytest
 
+from eval.baselines import level_ground_depth
 from eval.distance_errors import combine_band_runs, distance_errors
 from render.sequence import SequenceWriter, read_sequence
 from scenegen.camera import Intrinsics
@@ -87,3 +88,44 @@ def test_bad_bands_get_one_sentence(tmp_path):
         distance_errors([seq], far_halved, (100.0,))
     with pytest.raises(UserError, match="beyond the ground truth"):
         distance_errors([seq], far_halved, (0.0, 2000.0))
+
+
+def noisy_level_ground_sequence(folder, frames=4, sigma=0.25):
+    """A camera 100 m above a level ground, pitched 30 degrees down; the truth is the exact depth (127-471 m) times
+    log-normal noise of sigma, as SfM depth of far land is noisy; returns the sequence and the exact depths."""
+    intr = Intrinsics.from_fov(60.0, W, H)
+    c, s = np.cos(np.radians(30.0)), np.sin(np.radians(30.0))
+    pose = np.eye(4)
+    pose[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, -s, -c], [0.0, c, -s]]).T   # OpenCV camera axes in a Z-up world
+    pose[2, 3] = 100.0
+    exact = 100.0 * level_ground_depth(intr.K, pose, (H, W), 1e6)
+    rng = np.random.default_rng(0)
+    writer = SequenceWriter(folder, intr, 1000.0, {"kind": "test"})
+    for i in range(frames):
+        truth = (exact * np.exp(sigma * rng.standard_normal(exact.shape))).astype(np.float32)
+        writer.write_frame(writer.record_for(i, pose, float(i)), np.zeros((H, W, 3), np.uint8), truth,
+                           np.ones((H, W), bool))
+    writer.finish()
+    return read_sequence(folder), exact
+
+
+def test_banded_by_the_level_ground_a_noisy_truth_does_not_bias_an_exact_source(tmp_path):
+    seq, exact = noisy_level_ground_sequence(tmp_path / "seq")
+    edges = (0.0, 150.0, 250.0, 1000.0)
+    def exact_source(seq, position):
+        return exact, None
+    by_truth = distance_errors([seq], exact_source, edges, baselines=False)["source"]
+    # sorted by the noisy truth, the exact answer looks too far near the camera and too near far from it
+    assert by_truth[0]["log_bias"] > 0.08 and by_truth[-1]["log_bias"] < -0.08
+    doc = distance_errors([seq], exact_source, edges, band_by="level_ground")
+    assert doc["band_by"] == "level_ground"
+    biases = [b["log_bias"] for b in doc["source"]]
+    assert all(b["n_pixels"] > 500 for b in doc["source"])
+    # no trend with distance left (median scaling to the noisy truth moves every band alike, by about 0.03)
+    assert max(biases) - min(biases) < 0.03 and all(abs(b) < 0.06 for b in biases)
+    # the level ground is the exact answer here: the same bands, scored the same, as the source
+    level = doc["baselines"]["level_ground"]
+    assert [b["n_pixels"] for b in level] == [b["n_pixels"] for b in doc["source"]]
+    assert [b["log_bias"] for b in level] == pytest.approx([b["log_bias"] for b in doc["source"]], abs=1e-6)
+    with pytest.raises(UserError, match="banded by one of"):
+        distance_errors([seq], exact_source, edges, band_by="prediction")

@@ -19,10 +19,11 @@ def edges_within(max_depth: float, edges=DEFAULT_EDGES_M) -> list[float]:
     return [e for e in edges if e < max_depth] + [float(max_depth)]
 
 
-def distance_scores(runner: PlanRunner, models: list[str], test: str, edges=None) -> dict:
+def distance_scores(runner: PlanRunner, models: list[str], test: str, edges=None, band_by: str = "truth") -> dict:
     """Per model its bands on `test` combined over seeds (and per seed), and the trivial predictions' bands on every
     ground-truth pixel of the frames each seed is tested on (a folded test: seed i on fold i), combined over seeds.
-    edges: band edges in metres (default: DEFAULT_EDGES_M up to the test's ground-truth maximum)."""
+    edges: band edges in metres (default: DEFAULT_EDGES_M up to the test's ground-truth maximum); band_by: what sorts
+    the pixels into bands (eval.distance_errors: the truth, or the level ground of the camera's attitude)."""
     per_model: dict[str, list] = {m: [] for m in models}
     trivial: dict[str, list] = {}
     frames_each = runner.plan.budget.eval_frames          # the frames the report's other tables score
@@ -30,12 +31,13 @@ def distance_scores(runner: PlanRunner, models: list[str], test: str, edges=None
         frames = runner.frames_of(test, i)
         if edges is None:
             edges = edges_within(min(sequence_max_depth(s) for s in frames))
-        for name, bands in distance_errors(frames, whole_frame, edges, frames_each)["baselines"].items():
+        for name, bands in distance_errors(frames, whole_frame, edges, frames_each, band_by=band_by)["baselines"].items():
             trivial.setdefault(name, []).append(bands)
         for m in models:
             source = predictor_source(runner.predictor(m, i))
-            per_model[m].append(distance_errors(frames, source, edges, frames_each, baselines=False)["source"])
-    return {"edges": list(edges),
+            per_model[m].append(distance_errors(frames, source, edges, frames_each, baselines=False,
+                                                band_by=band_by)["source"])
+    return {"edges": list(edges), "band_by": band_by,
             "models": {m: {"bands": combine_band_runs(runs), "per_seed": runs} for m, runs in per_model.items()},
             "baselines": {b: {"bands": combine_band_runs(runs)} for b, runs in trivial.items()}}
 
