@@ -15,6 +15,8 @@ _HELP_TEXTS = {
     "max_image_size": "run SIFT on images downscaled to this longest side (-1: as stored)",
     "min_track_length": "drop points seen in fewer frames",
     "max_reprojection_error": "drop points with a larger mean reprojection error (pixels)",
+    "min_triangulation_angle": "drop points whose widest pair of viewing rays meets at a smaller angle (degrees; "
+                               "0 keeps all): far points seen from short baselines have noisy depth, biased far",
     "refine_intrinsics": "let bundle adjustment refine the focal length (default: K held fixed)",
     "max_depth": "metres; farther points are left out of the ground truth (metric scale only)",
     "seed": "seeds every random choice (pycolmap, RANSAC, the robust fits); -1: unseeded, runs differ",

@@ -19,6 +19,7 @@ class GtRealOptions:
     max_features: int = 8192
     min_track_length: int = 3           # a point seen in fewer frames is dropped
     max_reprojection_error: float = 2.0  # pixels; points with a larger mean error are dropped
+    min_triangulation_angle: float = 0.0  # degrees; points whose widest pair of rays meets at less are dropped
     refine_intrinsics: bool = False     # False: the sequence's K is held fixed
     max_depth: float | None = None      # metres; default 1000 m (metric only)
     min_gps_frames: int = 3
@@ -39,6 +40,8 @@ def check_options(opts: GtRealOptions) -> None:
         raise UserError(f"unknown --level {opts.level!r}; use ground (the ground plane is horizontal) or gps")
     if opts.gps_sigma_horizontal <= 0 or opts.gps_sigma_vertical <= 0:
         raise UserError("--gps-sigma-horizontal and --gps-sigma-vertical must be positive (metres)")
+    if not 0.0 <= opts.min_triangulation_angle < 90.0:
+        raise UserError("--min-triangulation-angle must be from 0 to under 90 degrees")
     if opts.seed < -1 or opts.num_threads < -1 or opts.init_attempts < 1:
         raise UserError("--seed must be -1 (unseeded) or more, --num-threads -1 or 0 (all cores) or more, "
                         "--init-attempts at least 1")

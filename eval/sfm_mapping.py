@@ -107,10 +107,27 @@ def _mapping_options(opts: GtRealOptions, use_priors: bool):
     return pipeline
 
 
+def triangulation_angle_deg(point_xyz: np.ndarray, centres: list[np.ndarray]) -> float:
+    """The widest angle (degrees) at a 3-D point between the rays to the camera centres that observe it (what
+    COLMAP's own filter keeps a point by). A depth triangulated from rays meeting at angle a has a relative error of
+    about the rays' angular error / a, and the error is skewed far (depth goes as 1 / parallax)."""
+    import pycolmap
+
+    angles = [pycolmap.calculate_triangulation_angle(a, b, point_xyz)
+              for i, a in enumerate(centres) for b in centres[i + 1:]]
+    return math.degrees(max(angles, default=0.0))
+
+
 def kept_points(recon, opts: GtRealOptions) -> tuple[list[int], np.ndarray]:
-    """Ids and (N, 3) model coordinates of the points with a long enough track and a small enough error."""
+    """Ids and (N, 3) model coordinates of the points with a long enough track, a small enough error and (with
+    opts.min_triangulation_angle) rays that meet at a wide enough angle."""
     ids = [pid for pid, p in recon.points3D.items()
            if p.track.length() >= opts.min_track_length and p.error <= opts.max_reprojection_error]
+    if opts.min_triangulation_angle > 0:
+        centres = {iid: im.projection_center() for iid, im in recon.images.items() if im.has_pose}
+        ids = [pid for pid in ids if triangulation_angle_deg(
+            recon.points3D[pid].xyz, [centres[e.image_id] for e in recon.points3D[pid].track.elements
+                                      if e.image_id in centres]) >= opts.min_triangulation_angle]
     return ids, np.array([recon.points3D[pid].xyz for pid in ids], float).reshape(-1, 3)
 
 

@@ -126,9 +126,29 @@ def test_alignment_leaves_out_frames_registered_far_from_their_gps():
 
 
 def test_bad_options_are_one_sentence():
-    for bad in ({"level": "sky"}, {"gps_sigma_vertical": 0.0}, {"init_attempts": 0}, {"seed": -2}):
+    for bad in ({"level": "sky"}, {"gps_sigma_vertical": 0.0}, {"init_attempts": 0}, {"seed": -2},
+                {"min_triangulation_angle": -1.0}, {"min_triangulation_angle": 90.0}):
         with pytest.raises(UserError):
             check_options(GtRealOptions(**bad))
+
+
+def test_points_seen_from_too_short_a_baseline_are_dropped():
+    """Two cameras 10 m apart: a point 100 m away is seen at 2 atan(5 / 100) = 5.7 degrees, one 1 km away at 0.57."""
+    from types import SimpleNamespace
+
+    from eval.sfm_mapping import kept_points, triangulation_angle_deg
+
+    centres = [np.array([0.0, 0.0, 0.0]), np.array([10.0, 0.0, 0.0]), np.array([5.0, 0.0, 0.0])]
+    assert triangulation_angle_deg(np.array([5.0, 0.0, 100.0]), centres) == pytest.approx(
+        np.degrees(2 * np.arctan(5.0 / 100.0)))
+    track = SimpleNamespace(length=lambda: 3, elements=[SimpleNamespace(image_id=i) for i in (1, 2, 3)])
+    points = {7: SimpleNamespace(xyz=np.array([5.0, 0.0, 100.0]), error=0.5, track=track),
+              8: SimpleNamespace(xyz=np.array([5.0, 0.0, 1000.0]), error=0.5, track=track)}
+    images = {i + 1: SimpleNamespace(has_pose=True, projection_center=lambda c=c: c) for i, c in enumerate(centres)}
+    recon = SimpleNamespace(points3D=points, images=images)
+    assert kept_points(recon, GtRealOptions())[0] == [7, 8]
+    ids, xyz = kept_points(recon, GtRealOptions(min_triangulation_angle=2.0))
+    assert ids == [7] and xyz.tolist() == [[5.0, 0.0, 100.0]]
 
 
 def test_enu_of_small_offsets():
