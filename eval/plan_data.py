@@ -93,7 +93,9 @@ def _make_real(entry: SequenceEntry, budget: Budget, log) -> None:
                        segments_from_numbers(photos, int(make.get("cut_gap", 4))))
     if make.get("gt", False):
         matching = make.get("matching") or ("exhaustive" if len(photos) <= 30 else "sequential")
-        stats = compute_real_ground_truth(entry.path, GtRealOptions(matching=matching), log=log)
+        # min_triangulation_angle: a reference of the well-triangulated points only (see eval/sfm_mapping.py)
+        options = GtRealOptions(matching=matching, min_triangulation_angle=float(make.get("min_triangulation_angle", 0)))
+        stats = compute_real_ground_truth(entry.path, options, log=log)
         log(f"gt-real {entry.name}: {stats['registered_frames']}/{stats['frames']} frames registered, "
             f"{stats['depth_pixels_per_frame']:.0f} depth pixels per frame")
 
