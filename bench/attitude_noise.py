@@ -23,7 +23,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from eval.evaluate import EvalSettings, evaluate, predictor_source  # noqa: E402
 from render.sequence import read_sequence  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import UserError, run_script  # noqa: E402
 from train.inference import load_predictor  # noqa: E402
 
 AXES = {"pitch": 0, "roll": 2}   # camera axes (OpenCV): tilting about x changes the pitch, about z (the view) the roll
@@ -75,7 +75,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except UserError as exc:
-        sys.exit(f"error: {exc}")
+    run_script(main)

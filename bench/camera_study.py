@@ -18,11 +18,10 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from eval.output import json_ready  # noqa: E402
+from eval.output import write_metrics_doc  # noqa: E402
 from eval.report.matrix_section import HEADLINE, score_tests  # noqa: E402
 from eval.report_run import trained_runner  # noqa: E402
-from scenegen.atomic import atomic_write_json  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import run_script  # noqa: E402
 
 
 def _cell(agg: dict) -> str:
@@ -67,15 +66,12 @@ def main() -> None:
     print_tables(scores["groups"], list(args.models))
     if args.out:
         plan = runner.plan
-        atomic_write_json(args.out, json_ready({
+        write_metrics_doc(args.out, {
             "plan": str(plan.path), "budget": plan.budget_name, "seeds": plan.seeds, "models": args.models,
             "tests": args.tests, "flip_average": runner.flip_average, "checkpoint": args.checkpoint,
-            "groups": scores["groups"]}))
+            "groups": scores["groups"]})
         print(f"\nwrote {args.out}")
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except UserError as exc:
-        sys.exit(f"error: {exc}")
+    run_script(main)

@@ -21,7 +21,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from eval.realism.statistics import lab_pixels  # noqa: E402
 from render.images import IMAGE_SUFFIXES, list_images, read_rgb  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import UserError, run_script  # noqa: E402
 
 PERCENTILES = (5, 25, 50, 75, 95)
 
@@ -66,8 +66,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    run_script(main)

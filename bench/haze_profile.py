@@ -19,7 +19,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from eval.realism.distance_profile import EDGES_M, distance_profile  # noqa: E402
 from eval.realism.inputs import haze_distance_of, sequence_folders, under_clear_sky  # noqa: E402
 from scenegen.atomic import atomic_write_json  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import run_script  # noqa: E402
 
 
 def print_profiles(profiles: dict[str, list[dict]]) -> None:
@@ -64,8 +64,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    run_script(main)

@@ -27,7 +27,7 @@ from eval.realism.crops import CropSettings  # noqa: E402
 from eval.realism.inputs import sequence_folders, under_clear_sky  # noqa: E402
 from eval.realism.measure import RealismSettings, measure_realism  # noqa: E402
 from scenegen.atomic import atomic_write_json  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import UserError, run_script  # noqa: E402
 
 REAL = ("../shared/data/real/lewis/images", "../shared/data/real/caliterra/images")
 FIGURES = ("fwd", "classifier_accuracy")
@@ -132,8 +132,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    run_script(main)

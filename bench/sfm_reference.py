@@ -32,12 +32,11 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from eval.distance_errors import BAND_KEYS, DEFAULT_EDGES_M, combine_band_runs, distance_errors  # noqa: E402
 from eval.evaluate import evaluate, predictor_source  # noqa: E402
 from eval.gt_real import STATS_FILE, GtRealOptions, compute_real_ground_truth  # noqa: E402
-from eval.output import json_ready  # noqa: E402
+from eval.output import write_metrics_doc  # noqa: E402
 from eval.report.matrix_section import whole_frame  # noqa: E402
 from eval.report_run import trained_runner  # noqa: E402
 from render.sequence import read_sequence  # noqa: E402
-from scenegen.atomic import atomic_write_json  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import UserError, run_script  # noqa: E402
 
 
 def filtered_reference(folder: Path, angle: float, matching: str, tmp: Path) -> Path:
@@ -118,14 +117,11 @@ def main() -> None:
             docs[label] = score_reference(runner, path, list(args.models), args.band_by)
             print_reference(label, docs[label])
     if args.out:
-        atomic_write_json(args.out, json_ready({"plan": args.plan, "budget": args.budget, "test": args.test,
-                                                "band_by": args.band_by, "edges": list(DEFAULT_EDGES_M),
-                                                "references": docs}))
+        write_metrics_doc(args.out, {"plan": args.plan, "budget": args.budget, "test": args.test,
+                                 "band_by": args.band_by, "edges": list(DEFAULT_EDGES_M),
+                                 "references": docs})
         print(f"\nwrote {args.out}")
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except UserError as exc:
-        sys.exit(f"error: {exc}")
+    run_script(main)

@@ -16,7 +16,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from eval.plan import load_plan  # noqa: E402
 from eval.report_run import PlanRunner  # noqa: E402
-from scenegen.errors import UserError  # noqa: E402
+from scenegen.errors import run_script  # noqa: E402
 
 
 def main() -> None:
@@ -36,7 +36,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except UserError as exc:
-        sys.exit(f"error: {exc}")
+    run_script(main)
