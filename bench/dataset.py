@@ -38,6 +38,8 @@ import numpy as np
 # Run as a script, this file's folder comes first on sys.path and its name would hide the render package.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
+from scenegen.errors import UserError, run_script  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "plans" / "tiny.toml"
 TINY_WORLD = {"size_m": 400.0, "rural_grid_m": 5.0, "urban_grid_m": 8.0}
@@ -145,13 +147,12 @@ def throughput_plan(name: str, tmp: Path) -> Path:
         return path
     path = Path(name)
     if not path.is_file() or "[resources]" in path.read_text():
-        raise SystemExit(f"--plan {name}: not tiny, short or a plan file without a [resources] table")
+        raise UserError(f"--plan {name}: not tiny, short or a plan file without a [resources] table")
     return path
 
 
 def short_against_long(tmp: Path, **options) -> None:
-    short, long = tmp / "short.toml", tmp / "long.toml"
-    short.write_text(SHORT_FLIGHTS)
+    short, long = throughput_plan("short", tmp), tmp / "long.toml"
     long.write_text(LONG_FLIGHT)
     a = throughput(short, 2, False, tmp, **options)
     b = throughput(long, 1, False, tmp, **options)
@@ -223,4 +224,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -30,7 +30,7 @@ import numpy as np
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from eval.distance_errors import BAND_KEYS, DEFAULT_EDGES_M, combine_band_runs, distance_errors  # noqa: E402
-from eval.evaluate import evaluate, predictor_source  # noqa: E402
+from eval.evaluate import EvalSettings, evaluate, predictor_source  # noqa: E402
 from eval.gt_real import STATS_FILE, GtRealOptions, compute_real_ground_truth  # noqa: E402
 from eval.output import write_metrics_doc  # noqa: E402
 from eval.report.matrix_section import whole_frame  # noqa: E402
@@ -47,11 +47,13 @@ def filtered_reference(folder: Path, angle: float, matching: str, tmp: Path) -> 
     return copy
 
 
-def headline(seq, source) -> tuple[float, dict]:
-    """The δ1.25 of the test (mean over frames, as every table) and the trivial predictions' on the same pixels."""
-    doc = evaluate([seq], source)
+def headline(seq, source, baselines: bool = False) -> tuple[float, dict]:
+    """The δ1.25 of the test (mean over frames, as every table) and, with ``baselines``, the trivial predictions' on
+    the same pixels."""
+    doc = evaluate([seq], source, EvalSettings(baselines=baselines))
     name = next(iter(doc["aggregate"]))
-    return doc["aggregate"][name]["delta_1.25"], {b: r["delta_1.25"] for b, r in doc["baselines"][name].items() if r}
+    trivial = {b: r["delta_1.25"] for b, r in doc["baselines"][name].items() if r} if baselines else {}
+    return doc["aggregate"][name]["delta_1.25"], trivial
 
 
 def score_reference(runner, path: Path, models: list[str], band_by: str) -> dict:
@@ -59,7 +61,7 @@ def score_reference(runner, path: Path, models: list[str], band_by: str) -> dict
     seq = read_sequence(path)
     stats = json.loads((path / STATS_FILE).read_text())
     trivial = distance_errors([seq], whole_frame, DEFAULT_EDGES_M, band_by=band_by)["baselines"]
-    _, trivial_headline = headline(seq, whole_frame)
+    _, trivial_headline = headline(seq, whole_frame, baselines=True)
     out = {"points_kept": stats["points3D_kept"], "depth_pixels_per_frame": stats["depth_pixels_per_frame"],
            "models": {}, "baselines": {b: {"delta_1.25": trivial_headline.get(b), "bands": bands}
                                        for b, bands in trivial.items()}}
