@@ -13,7 +13,8 @@ Layout (see experiments/domain_gap.toml for a complete example)::
                            validates), real = [...], mix = r, init = "<experiment>" (fine-tuning),
                            teacher = "<experiment>" (its checkpoint labels the real frames: --real-supervision pseudo),
                            supervision = "none" | "depth" | "depth+pose", train = {<TrainConfig field> = value}
-    [matrix]               test = [...]; sim_only, real_only, mixes = [...], finetuned, synthetic_test, real_test
+    [matrix]               test = [...]; sim_only, real_only, mixes = [...], finetuned, synthetic_test, real_test,
+                           strict_real_test (the real test's photos with only their well-triangulated SfM points)
     [generalisation]       model, a, b (sequence names)
     [features]             synthetic, real (sequences), models = [...]
     [sgbm]                 test = [...], compare = "<experiment>"
@@ -328,7 +329,7 @@ def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = N
                 experiments, raw.get("matrix", {}), raw.get("generalisation", {}), raw.get("features", {}),
                 raw.get("sgbm", {}), raw.get("qualitative", {}), raw, seeds, datasets)
     _tests("[matrix] test", plan.matrix.get("test", []), sequences, datasets)
-    for key in ("synthetic_test", "real_test"):
+    for key in ("synthetic_test", "real_test", "strict_real_test"):
         if key in plan.matrix:
             _tests(f"[matrix] {key}", [plan.matrix[key]], sequences, datasets)
             if plan.matrix[key] not in plan.matrix.get("test", []):

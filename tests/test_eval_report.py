@@ -49,6 +49,9 @@ make = {{ photos = "{lewis}", first = 8, count = 8, fx = 715.5 }}
 [sequences.real_test]
 kind = "real"
 make = {{ photos = "{lewis}", first = 0, count = 8, fx = 715.5, gt = true }}
+[sequences.real_test_strict]
+kind = "real"
+make = {{ photos = "{lewis}", first = 0, count = 8, fx = 715.5, gt = true, min_triangulation_angle = 5.0 }}
 [experiments.syn]
 data = ["syn_train"]
 [experiments.real]
@@ -58,9 +61,10 @@ data = ["syn_train"]
 real = ["real_train"]
 mix = 0.5
 [matrix]
-test = ["syn_test", "real_test"]
+test = ["syn_test", "real_test", "real_test_strict"]
 synthetic_test = "syn_test"
 real_test = "real_test"
+strict_real_test = "real_test_strict"
 sim_only = "syn"
 real_only = "real"
 mixes = ["mix50"]
@@ -132,7 +136,8 @@ def test_smoke_report_files_and_numbers(smoke_report):
         assert (out / name).is_file(), name
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc["matrix"]) == {"syn", "real", "mix50"}
-    assert set(doc["matrix"]["syn"]) == {"syn_test", "real_test", "real_test@100m"}  # real: also within 100 m
+    assert set(doc["matrix"]["syn"]) == {"syn_test", "real_test", "real_test@100m", "real_test_strict",
+                                         "real_test_strict@100m"}                # real: also within 100 m
     assert {"sim_to_real_drop", "real_to_sim_drop"} <= set(doc["gap"])
     # Two seeds: every figure is a mean over both with its spread, and each seed trained its own run.
     cell = doc["matrix"]["mix50"]["syn_test"]
@@ -159,6 +164,11 @@ def test_smoke_report_files_and_numbers(smoke_report):
     paths = {p for p, _ in parser.numbers}
     assert "matrix/mix50/real_test/delta_1.25" in paths and "baselines/real_test/constant/delta_1.25" in paths
     assert "headline/rows/mix50/real/delta" in paths and "headline/rows/constant/synthetic/delta_std_seeds" in paths
+    # The strict real test (only the points whose rays meet at 5 degrees or more) beside the real test, at 1.15 too.
+    assert "headline/rows/mix50/real_strict/delta_fine" in paths and "headline/rows/mix50/real/delta_fine" in paths
+    strict = doc["groups"]["real_test_strict"]["baselines"]["constant"]
+    assert strict["n_pixels"] < doc["groups"]["real_test"]["baselines"]["constant"]["n_pixels"]
+    assert doc["headline"]["best_strict"] in doc["matrix"]
     assert "camera/groups/real_test/experiments/syn/delta_1.25" in paths
     # Error by distance: the camera study's model on its real test, band by band, over the same pixels as its
     # headline (every seed's bands add up to the pixels it was scored on), with the trivial predictions beside it.

@@ -60,6 +60,25 @@ def test_headline_names_best_real_model_margins_and_whether_synthetic_helped():
     assert not headline_numbers(doc, keys)["synthetic_helped"]
 
 
+def test_headline_scores_the_strict_real_test_by_delta_1_15_against_the_plane():
+    def group(fine: dict) -> dict:
+        return {n: combine_worlds({"w": [{**_agg(0.9), "delta_1.15": v} for v in vs]}) for n, vs in fine.items()}
+    experiments = {"syn": {"label": "s", "data": ["syn"]}, "ft": {"label": "f", "data": ["syn"], "real": ["lewis"]}}
+    lewis = _group({"syn": [0.80, 0.82], "ft": [0.81, 0.79]})
+    strict = group({"syn": [0.78, 0.78], "ft": [0.84, 0.86]})
+    plane = combine_worlds({"w": [{**_agg(0.93), "delta_1.15": 0.77}] * 2})
+    doc = {"experiments": experiments,
+           "groups": {"lewis": {"experiments": lewis, "baselines": {}},
+                      "lewis_strict": {"experiments": strict, "baselines": {"ground_plane": plane}}}}
+    h = headline_numbers(doc, {"real_test": "lewis", "strict_real_test": "lewis_strict"})
+    assert h["best_real"] == "syn" and h["best_strict"] == "ft"
+    assert h["best_strict_delta_fine"] == pytest.approx(0.85)
+    assert h["best_strict_margin_over_plane"] == pytest.approx(0.08)
+    assert h["rows"]["ft"]["real_strict"]["delta_fine_std_seeds"] == pytest.approx(np.std([0.84, 0.86], ddof=1))
+    assert h["rows"]["ft"]["real"]["delta_fine"] is None             # no delta_1.15 in those aggregates
+    assert "best_strict" not in headline_numbers(doc, {"real_test": "lewis"})
+
+
 PLAN = """
 title = "t"
 seeds = [3, 4, 5]

@@ -46,31 +46,40 @@ def _metric_rows(prefix: str, label: str, agg: dict) -> list:
     return [label] + [Num(f"{prefix}/{k}") for k in COLUMNS] + [Num(f"{prefix}/n_images"), Num(f"{prefix}/n_pixels")]
 
 
-def _pm(path: str, std_key: str = "delta_std_seeds") -> list:
-    """'mean ± spread' of a headline cell."""
-    return [Num(f"{path}/delta"), " ± ", Num(f"{path}/{std_key}")]
+def _pm(path: str, figure: str = "delta") -> list:
+    """'mean ± spread over seeds' of a headline cell's delta (or delta_fine)."""
+    return [Num(f"{path}/{figure}"), " ± ", Num(f"{path}/{figure}_std_seeds")]
+
+
+def _headline_columns(h: dict) -> list[tuple[str, str, str]]:
+    """(test key of a headline row, figure of its cell, column title): the columns of the headline table."""
+    cols = [("synthetic", "delta", f"synthetic test {HEADLINE}"), ("synthetic", "delta_std_worlds", "± over worlds"),
+            ("synthetic", "abs_rel", "abs_rel"), ("real", "delta", f"real test {HEADLINE}"),
+            ("real", "delta_fine", "δ1.15"), ("real", "abs_rel", "abs_rel"),
+            ("real_100m", "delta", f"real test within 100 m {HEADLINE}")]
+    if h.get("strict_real_test"):
+        cols += [("real_strict", "delta", f"well-triangulated points ({h['strict_real_test']}) {HEADLINE}"),
+                 ("real_strict", "delta_fine", "δ1.15")]
+    return cols
 
 
 def headline_blocks(doc: dict) -> list:
     """Section 0: every model and trivial prediction on the synthetic and the real test, mean ± spread."""
     h = doc["headline"]
     seeds = len(doc.get("seeds", [0]))
-    head = ["prediction", "supervision", f"synthetic test {HEADLINE}", "± over worlds", "abs_rel",
-            f"real test {HEADLINE}", "abs_rel", f"real test within 100 m {HEADLINE}", "metric synthetic",
-            "metric real"]
+    columns = _headline_columns(h)
+    head = ["prediction", "supervision"] + [title for _, _, title in columns] + ["metric synthetic", "metric real"]
     rows = []
     for name, row in h["rows"].items():
         p = f"headline/rows/{name}"
         cells = [row["label"], row.get("supervision", "-")]
-        for key in ("synthetic", "real", "real_100m"):
+        for key, figure, _ in columns:
             if row.get(key) is None:
-                cells += ["n/a", "n/a", "n/a"] if key == "synthetic" else ["n/a", "n/a"] if key == "real" else ["n/a"]
-                continue
-            cells.append(_pm(f"{p}/{key}"))
-            if key == "synthetic":
-                cells.append(Num(f"{p}/{key}/delta_std_worlds"))
-            if key != "real_100m":
-                cells.append(Num(f"{p}/{key}/abs_rel"))
+                cells.append("n/a")
+            elif figure in ("delta", "delta_fine"):
+                cells.append(_pm(f"{p}/{key}", figure))
+            else:
+                cells.append(Num(f"{p}/{key}/{figure}"))
         for key in ("metric_synthetic", "metric_real"):
             cells.append(_pm(f"{p}/{key}") if row.get(key) else "-")
         rows.append(cells)
@@ -78,7 +87,8 @@ def headline_blocks(doc: dict) -> list:
                      f"seed(s) (for a test that is a set of worlds, of the per-seed means over its worlds; the next "
                      f"column is the spread over the worlds). Synthetic test: {h['synthetic_test']}; real test: "
                      f"{h['real_test']} (sparse SfM depth; a folded sequence is cross-validated, so each seed is "
-                     f"tested on the runs of frames it did not train on). Metric: the same without median scaling, "
+                     f"tested on the runs of frames it did not train on; δ1.15 beside it: the share within 15 %, which "
+                     f"still tells good models apart where {HEADLINE} saturates). Metric: the same without median scaling, "
                      f"for models that learn metric depth (depth+pose)."]),
               ("table", head, rows)]
     if "best_real" in h:
@@ -98,6 +108,12 @@ def headline_blocks(doc: dict) -> list:
                       f"frames ({h['best_with_synthetic']}) is ", Num("headline/synthetic_gain_over_real_only"),
                       " above the real-only model on the real test, against a spread over seeds of ",
                       Num("headline/synthetic_gain_spread"), "."]
+        if "best_strict" in h:
+            parts += [f" On the well-triangulated points ({h['strict_real_test']}) the best by δ1.15 is "
+                      f"{h['best_strict']} at ", Num("headline/best_strict_delta_fine")]
+            if "best_strict_margin_over_plane" in h:
+                parts += [", ", Num("headline/best_strict_margin_over_plane"), " against the fitted plane's"]
+            parts.append(".")
         blocks.append(("p", parts))
     return blocks
 

@@ -142,7 +142,7 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
         if all_small:
             _raise_at_vertices(points, xmin, ymin, cell_m, o.vertices)
         else:
-            large += [tri[inside] for tri, inside in pieces]
+            large += [tri if inside.all() else tri[inside] for tri, inside in pieces]   # a view needs no copy
     # a triangle no wider than a cell touches only cells next to the cells of its corners
     grid = np.maximum(grid, maximum_filter(points, size=3, mode="nearest"))
     for tri in large:
