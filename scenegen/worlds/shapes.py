@@ -68,9 +68,25 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return n / np.where(length > 0, length, 1.0)
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis of (..., 3) arrays: the products np.cross forms, in the same order (the same bits),
+    without its axis shuffling and temporaries, which cost more than the arithmetic on millions of faces."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a[..., 1] * b[..., 2], a[..., 2] * b[..., 1], out=out[..., 0])
+    np.subtract(a[..., 2] * b[..., 0], a[..., 0] * b[..., 2], out=out[..., 1])
+    np.subtract(a[..., 0] * b[..., 1], a[..., 1] * b[..., 0], out=out[..., 2])
+    return out
+
+
+def row_lengths(x: np.ndarray) -> np.ndarray:
+    """Euclidean length of each row of x (M, 3), the sum in np.linalg.norm's order (the same bits) without its
+    temporaries of the whole squared array."""
+    return np.sqrt(x[:, 0] * x[:, 0] + x[:, 1] * x[:, 1] + x[:, 2] * x[:, 2])
+
+
 def face_normals(tri: np.ndarray) -> np.ndarray:
     """Unnormalised normals (M, 3) of triangles tri (M, 3, 3): twice the area, counter-clockwise rule."""
-    return np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    return cross3(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
 
 
 def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: float | np.ndarray = 0.0,
@@ -99,19 +115,22 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     origin = np.repeat(origin, len(faces))
     tri = tri.reshape(-1, 3, 3)
     n = face_normals(tri)
-    area2 = np.linalg.norm(n, axis=1)
+    area2 = row_lengths(n)
     keep = area2 > 2.0 * min_area
-    tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
+    if not keep.all():           # most templates drop no face: then the selections would be copies of everything
+        tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
+        corner_weights = None if corner_weights is None else corner_weights[keep]
+        corner_normals = None if corner_normals is None else corner_normals[keep]
     if corner_weights is not None:
-        corner_weights = np.clip(corner_weights[keep].reshape(-1), 0.0, 1.0)
+        corner_weights = np.clip(corner_weights.reshape(-1), 0.0, 1.0)
     if corner_normals is not None:
-        corner_normals = corner_normals[keep].reshape(-1, 3)
+        corner_normals = corner_normals.reshape(-1, 3)
     n = n / area2[:, None]
     flat = np.abs(n[:, 2]) > 0.95
     t = np.stack([-n[:, 1], n[:, 0], np.zeros(len(n))], axis=1)
-    t_len = np.linalg.norm(t, axis=1)
+    t_len = row_lengths(t)
     t = np.where(flat[:, None], np.array([1.0, 0.0, 0.0]), t / np.maximum(t_len, 1e-12)[:, None])
-    b = np.where(flat[:, None], np.array([0.0, 1.0, 0.0]), np.cross(n, t))
+    b = np.where(flat[:, None], np.array([0.0, 1.0, 0.0]), cross3(n, t))
     shifted = tri - np.stack([np.zeros_like(origin), np.zeros_like(origin), origin], axis=1)[:, None, :]
     u = np.einsum("mkc,mc->mk", shifted, t)
     v = np.einsum("mkc,mc->mk", shifted, b)
