@@ -44,66 +44,97 @@ def _corner_bounds(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def rasterize_max(grid: np.ndarray, x0: float, y0: float, cell: float, tri: np.ndarray) -> None:
     """Raise grid (rows, cols) in place to the highest z of each triangle (M, 3, 3) over every cell its
-    bounding box touches. Triangles wider than two cells are subdivided first, so the boxes stay tight
-    (at most 3 x 3 cells each); vertical ones (walls), whose footprint is a segment, are cut along that
-    segment only, each piece raised to the triangle's top."""
-    if len(tri) == 0:
-        return
-    lo, hi = _corner_bounds(tri)
-    extent = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
-    k_needed = np.maximum(np.ceil(extent / (2.0 * cell)).astype(np.int64), 1)
-    big = k_needed > 1
-    if not big.any():
-        _raise_boxes(grid, x0, y0, cell, lo[:, :2], hi[:, :2], hi[:, 2])
-        return
-    small = ~big
-    _raise_boxes(grid, x0, y0, cell, lo[small, :2], hi[small, :2], hi[small, 2])
-    tri, lo, hi, k_needed = tri[big], lo[big], hi[big], k_needed[big]
-    normal_z = np.abs(np.cross(tri[:, 1, :2] - tri[:, 0, :2], tri[:, 2, :2] - tri[:, 0, :2]))
-    vertical = normal_z <= 1e-9 * np.maximum(extent[big], 1.0) ** 2
-    if vertical.any():
-        # the footprint runs between the corners farthest apart in the plane
-        t = tri[vertical][:, :, :2]
-        pairs = np.stack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]], axis=1)          # (V, 3, 2, 2)
-        length = np.linalg.norm(pairs[:, :, 1] - pairs[:, :, 0], axis=-1)
-        ends = pairs[np.arange(len(t)), np.argmax(length, axis=1)]                  # (V, 2, 2)
-        pieces = np.maximum(np.ceil(length.max(axis=1) / cell).astype(np.int64), 1)
-        top = hi[vertical, 2]
-        for k in np.unique(pieces):
-            sel = pieces == k
-            f = np.linspace(0.0, 1.0, int(k) + 1)
-            pts = ends[sel, 0, None, :] + f[None, :, None] * (ends[sel, 1] - ends[sel, 0])[:, None, :]
-            a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
-            _raise_boxes(grid, x0, y0, cell, np.minimum(a, b), np.maximum(a, b), np.repeat(top[sel], int(k)))
-    tri, k_needed = tri[~vertical], k_needed[~vertical]
-    for k in np.unique(k_needed):
-        sub = subdivide(tri[k_needed == k], int(k))
-        sub_lo, sub_hi = _corner_bounds(sub)
-        _raise_boxes(grid, x0, y0, cell, sub_lo[:, :2], sub_hi[:, :2], sub_hi[:, 2])
+    bounding box touches (CellRaiser.triangles)."""
+    raiser = CellRaiser(grid, x0, y0, cell)
+    raiser.triangles(tri)
+    raiser.finish()
 
 
-def _raise_boxes(grid: np.ndarray, x0: float, y0: float, cell: float, lo: np.ndarray, hi: np.ndarray,
-                 zmax: np.ndarray) -> None:
-    """Raise every cell that the boxes lo (M, 2) .. hi (M, 2) touch to their zmax (M,) (boxes of at most
-    3 x 3 cells)."""
-    if len(lo) == 0:
-        return
-    rows, cols = grid.shape
-    # widen by a micrometre: a face lying on a cell boundary belongs to the cells on both sides
-    lo = lo - 1e-6
-    hi = hi + 1e-6
-    c0 = np.clip(np.floor((lo[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
-    c1 = np.clip(np.floor((hi[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
-    r0 = np.clip(np.floor((lo[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
-    r1 = np.clip(np.floor((hi[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
-    flat = grid.reshape(-1)
-    np.maximum.at(flat, r0 * cols + c0, zmax)
-    for dr in range(int((r1 - r0).max()) + 1):
-        for dc in range(int((c1 - c0).max()) + 1):
-            if dr == 0 and dc == 0:
-                continue
-            ok = np.nonzero((r0 + dr <= r1) & (c0 + dc <= c1))[0]
-            np.maximum.at(flat, (r0[ok] + dr) * cols + (c0[ok] + dc), zmax[ok])
+class CellRaiser:
+    """Raises the cells of a grid to the tops of boxes and triangles, gathered over many calls and written at finish.
+
+    Boxes of one shape (rows x columns spanned) raise the cell of their first corner on a grid of that shape's own;
+    finish sweeps each such grid over the target at every offset of its shape. Every box reaches every cell it
+    touches once, in one maximum.at over the boxes instead of one per cell they cover, and the dense sweeps are paid
+    once per shape, not once per call (a forest world sends millions of leaf faces in hundreds of chunks)."""
+
+    def __init__(self, grid: np.ndarray, x0: float, y0: float, cell: float):
+        self.grid, self.x0, self.y0, self.cell = grid, x0, y0, cell
+        self._corners: dict[tuple[int, int], np.ndarray] = {}
+
+    def triangles(self, tri: np.ndarray, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """The highest z of each triangle (M, 3, 3) over every cell its bounding box touches. Triangles wider than
+        two cells are subdivided first, so the boxes stay tight (at most 3 x 3 cells each); vertical ones (walls),
+        whose footprint is a segment, are cut along that segment only, each piece raised to the triangle's top.
+        bounds: the triangles' _corner_bounds where the caller has them already."""
+        if len(tri) == 0:
+            return
+        cell = self.cell
+        lo, hi = bounds if bounds is not None else _corner_bounds(tri)
+        extent = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1])
+        k_needed = np.maximum(np.ceil(extent / (2.0 * cell)).astype(np.int64), 1)
+        big = k_needed > 1
+        if not big.any():
+            self.boxes(lo[:, :2], hi[:, :2], hi[:, 2])
+            return
+        small = ~big
+        self.boxes(lo[small, :2], hi[small, :2], hi[small, 2])
+        tri, lo, hi, k_needed = tri[big], lo[big], hi[big], k_needed[big]
+        normal_z = np.abs(np.cross(tri[:, 1, :2] - tri[:, 0, :2], tri[:, 2, :2] - tri[:, 0, :2]))
+        vertical = normal_z <= 1e-9 * np.maximum(extent[big], 1.0) ** 2
+        if vertical.any():
+            # the footprint runs between the corners farthest apart in the plane
+            t = tri[vertical][:, :, :2]
+            pairs = np.stack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]], axis=1)          # (V, 3, 2, 2)
+            length = np.linalg.norm(pairs[:, :, 1] - pairs[:, :, 0], axis=-1)
+            ends = pairs[np.arange(len(t)), np.argmax(length, axis=1)]                  # (V, 2, 2)
+            pieces = np.maximum(np.ceil(length.max(axis=1) / cell).astype(np.int64), 1)
+            top = hi[vertical, 2]
+            for k in np.unique(pieces):
+                sel = pieces == k
+                f = np.linspace(0.0, 1.0, int(k) + 1)
+                pts = ends[sel, 0, None, :] + f[None, :, None] * (ends[sel, 1] - ends[sel, 0])[:, None, :]
+                a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
+                self.boxes(np.minimum(a, b), np.maximum(a, b), np.repeat(top[sel], int(k)))
+        tri, k_needed = tri[~vertical], k_needed[~vertical]
+        for k in np.unique(k_needed):
+            sub = subdivide(tri[k_needed == k], int(k))
+            sub_lo, sub_hi = _corner_bounds(sub)
+            self.boxes(sub_lo[:, :2], sub_hi[:, :2], sub_hi[:, 2])
+
+    def boxes(self, lo: np.ndarray, hi: np.ndarray, zmax: np.ndarray) -> None:
+        """Every cell that the boxes lo (M, 2) .. hi (M, 2) touch, to their zmax (M,)."""
+        if len(lo) == 0:
+            return
+        rows, cols = self.grid.shape
+        x0, y0, cell = self.x0, self.y0, self.cell
+        # widen by a micrometre: a face lying on a cell boundary belongs to the cells on both sides
+        lo = lo - 1e-6
+        hi = hi + 1e-6
+        c0 = np.clip(np.floor((lo[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
+        c1 = np.clip(np.floor((hi[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
+        r0 = np.clip(np.floor((lo[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
+        r1 = np.clip(np.floor((hi[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
+        span_r, span_c = r1 - r0, c1 - c0
+        width = int(span_c.max()) + 1
+        shape_key = span_r * width + span_c
+        first = r0 * cols + c0
+        for key in np.unique(shape_key):
+            shape = (int(key) // width, int(key) % width)
+            if shape not in self._corners:
+                self._corners[shape] = np.full(self.grid.shape, -np.inf)
+            sel = shape_key == key
+            np.maximum.at(self._corners[shape].reshape(-1), first[sel], zmax[sel])
+
+    def finish(self) -> None:
+        """Write what was gathered into the grid."""
+        grid = self.grid
+        rows, cols = grid.shape
+        for (dr, dc), corners in self._corners.items():
+            for a in range(dr + 1):
+                for b in range(dc + 1):
+                    np.maximum(grid[a:, b:], corners[:rows - a, :cols - b], out=grid[a:, b:])
+        self._corners.clear()
 
 
 def _raise_at_vertices(grid: np.ndarray, x0: float, y0: float, cell: float, vertices: np.ndarray) -> None:
@@ -122,7 +153,7 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
     lowest = min(float(o.vertices[:, 2].min()) for o in objects if len(o.vertices))
     grid = np.full((rows, cols), lowest)
     points = np.full((rows, cols), lowest)
-    large = []
+    raiser = CellRaiser(grid, xmin, ymin, cell_m)
     for o in objects:
         if not len(o.faces):
             continue
@@ -138,15 +169,18 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
             inside = (hi[:, 0] > xmin) & (lo[:, 0] < xmax) & (hi[:, 1] > ymin) & (lo[:, 1] < ymax)
             small = np.maximum(hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1]) <= cell_m
             all_small &= bool(inside.all() and small.all())
-            pieces.append((tri, inside))          # selected only if the object turns out to need it
+            pieces.append((tri, lo, hi, inside))          # raised only if the object turns out to need it
         if all_small:
             _raise_at_vertices(points, xmin, ymin, cell_m, o.vertices)
-        else:
-            large += [tri if inside.all() else tri[inside] for tri, inside in pieces]   # a view needs no copy
+            continue
+        for tri, lo, hi, inside in pieces:
+            if inside.all():
+                raiser.triangles(tri, (lo, hi))
+            else:
+                raiser.triangles(tri[inside], (lo[inside], hi[inside]))
     # a triangle no wider than a cell touches only cells next to the cells of its corners
-    grid = np.maximum(grid, maximum_filter(points, size=3, mode="nearest"))
-    for tri in large:
-        rasterize_max(grid, xmin, ymin, cell_m, tri)
+    np.maximum(grid, maximum_filter(points, size=3, mode="nearest"), out=grid)
+    raiser.finish()
     # float32 storage: round up so the stored value is never below the float64 geometry
     stored = grid.astype(np.float32)
     stored = np.where(stored < grid, np.nextafter(stored, np.float32(np.inf)), stored).astype(np.float32)
