@@ -110,7 +110,8 @@ class MeshObject:
             self.normals = np.ascontiguousarray(self.normals, dtype=np.float32).reshape(-1, 3)
             if len(self.normals) != len(self.vertices):
                 raise ValueError(f"mesh {self.name!r}: {len(self.normals)} normals for {len(self.vertices)} vertices")
-            if not np.allclose(np.linalg.norm(self.normals, axis=1), 1.0, atol=1e-3):
+            lengths = np.sqrt(np.einsum("ij,ij->i", self.normals, self.normals))    # no (N, 3) temporary
+            if not np.allclose(lengths, 1.0, atol=1e-3):
                 raise ValueError(f"mesh {self.name!r}: shading normals must be unit vectors")
         if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
             raise ValueError(f"mesh {self.name!r}: face index out of range")
