@@ -9,6 +9,7 @@ to the same figures of a real sequence's ground truth (``--real``, e.g. the lewi
     .venv/bin/python bench/worlds.py --seeds 8
     .venv/bin/python bench/worlds.py --seeds 8 --landscapes      # also a row per rural landscape, drawn every time
     .venv/bin/python bench/worlds.py --seeds 4 --landscapes --canopy-fill   # the same worlds with [world] canopy_fill
+    .venv/bin/python bench/worlds.py --seeds 3 --first-seed 1001 --landscapes --canopy-fill --size-m 1200
     .venv/bin/python bench/worlds.py --seeds 0 --depths --real data/dev/real/lewis
 """
 
@@ -33,26 +34,29 @@ from scenegen.worlds.config import WorldConfig, single_landscape  # noqa: E402
 KINDS = ("rural", "urban")
 
 
-def bench_generation(seeds: int, landscapes: bool = False, canopy_fill: bool = False) -> None:
+def bench_generation(seeds: int, landscapes: bool = False, canopy_fill: bool = False, size_m: float | None = None,
+                     first_seed: int = 0) -> None:
     rows = [(kind, kind, WorldConfig()) for kind in KINDS]
     if landscapes:
         from scenegen.worlds.fields import LANDSCAPES
 
         rows += [(f"rural/{name}", "rural", single_landscape(name)) for name in LANDSCAPES]
-    rows = [(label, kind, dataclasses.replace(cfg, canopy_fill=canopy_fill)) for label, kind, cfg in rows]
-    print(f"load average before: {os.getloadavg()[0]:.1f}")
+    size = {} if size_m is None else {"size_m": size_m}
+    rows = [(label, kind, dataclasses.replace(cfg, canopy_fill=canopy_fill, **size)) for label, kind, cfg in rows]
+    print(f"load average before: {os.getloadavg()[0]:.1f}; seeds {first_seed}..{first_seed + seeds - 1}, worlds "
+          f"{rows[0][2].size_m:.0f} m across")
     print(f"{'kind':15} {'s/world (median)':>17} {'max s':>7} {'triangles (median)':>19} {'max':>9} {'objects':>8} "
           f"{'materials':>9} {'bake s/material':>16}")
     for label, kind, cfg in rows:
         times, tris, objs, mats, bake = [], [], [], [], []
-        for seed in range(seeds):
+        for seed in range(first_seed, first_seed + seeds):
             t = time.perf_counter()
             spec = build_world(kind, seed, cfg)
             times.append(time.perf_counter() - t)
             tris.append(spec.triangle_count())
             objs.append(len(spec.objects))
             mats.append(len(spec.materials))
-            if seed == 0:
+            if seed == first_seed:
                 t = time.perf_counter()
                 for m in spec.materials.values():
                     bake_texture(m, 256)
@@ -102,12 +106,15 @@ def main() -> None:
     parser.add_argument("--landscapes", action="store_true", help="also time each rural landscape on its own")
     parser.add_argument("--canopy-fill", action="store_true", help="every world with [world] canopy_fill (its woods' "
                         "lower canopy)")
+    parser.add_argument("--size-m", type=float, default=None, help="worlds this many metres across (default: the "
+                        "generator's 600)")
+    parser.add_argument("--first-seed", type=int, default=0, help="the first world seed of the timing")
     parser.add_argument("--depths", action="store_true", help="also the depth envelopes of the flight presets")
     parser.add_argument("--depth-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--real", default=None, help="a real sequence folder with ground-truth depth to compare with")
     args = parser.parse_args()
     if args.seeds:
-        bench_generation(args.seeds, args.landscapes, args.canopy_fill)
+        bench_generation(args.seeds, args.landscapes, args.canopy_fill, args.size_m, args.first_seed)
     if args.depths:
         bench_depths(args.depth_seeds, args.real)
 
