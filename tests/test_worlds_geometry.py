@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenegen.worlds.heights import rasterize_max, subdivide
+from scenegen.worlds.heights import CellRaiser, rasterize_max, subdivide
 from scenegen.worlds.props import draped_strip, straight_strips
 from scenegen.worlds.shapes import box_template, cone_template, face_normals, icosahedron_template, prism_template
 from scenegen.worlds.terrain import Terrain, make_terrain
@@ -87,6 +87,28 @@ def test_rasterize_max_covers_large_triangles():
     sub = subdivide(tri, 3)
     assert sub.shape == (9, 3, 3)
     assert np.isclose(np.abs(face_normals(sub)[:, 2]).sum(), np.abs(face_normals(tri)[:, 2]).sum())
+
+
+def test_cell_raiser_raises_every_cell_each_box_touches_and_no_other():
+    # boxes of every shape up to 3 x 3 cells, over several calls, some clipped at the grid's edges, against a
+    # plain loop over the boxes and the cells each one covers
+    rng = np.random.default_rng(3)
+    rows, cols, cell = 12, 15, 2.0
+    grid, expected = np.zeros((rows, cols)), np.zeros((rows, cols))
+    raiser = CellRaiser(grid, 0.0, 0.0, cell)
+    for _ in range(4):
+        lo = rng.uniform(-3.0, cols * cell + 1.0, (60, 2)) * [1.0, rows / cols]
+        hi = lo + rng.uniform(0.0, 2.0 * cell - 0.01, (60, 2))
+        z = rng.uniform(0.5, 9.0, 60)
+        raiser.boxes(lo, hi, z)
+        for (x0, y0), (x1, y1), zmax in zip(lo - 1e-6, hi + 1e-6, z):
+            c0, c1 = (np.clip(np.floor(np.array([x0, x1]) / cell), 0, cols - 1)).astype(int)
+            r0, r1 = (np.clip(np.floor(np.array([y0, y1]) / cell), 0, rows - 1)).astype(int)
+            block = expected[r0:r1 + 1, c0:c1 + 1]
+            np.maximum(block, zmax, out=block)
+    assert not np.array_equal(grid, expected)          # nothing is written before finish
+    raiser.finish()
+    assert np.array_equal(grid, expected)
 
 
 @pytest.mark.parametrize("kind", KINDS)
