@@ -8,7 +8,8 @@ import pytest
 
 from scenegen.worlds.heights import CellRaiser, rasterize_max, subdivide
 from scenegen.worlds.props import draped_strip, straight_strips
-from scenegen.worlds.shapes import box_template, cone_template, face_normals, icosahedron_template, prism_template
+from scenegen.worlds.shapes import (box_template, cone_template, cross3, face_normals, icosahedron_template,
+                                   prism_template, row_lengths)
 from scenegen.worlds.terrain import Terrain, make_terrain
 from tests.worlds_fixtures import face_areas, ground_objects, uv_areas, world
 
@@ -87,6 +88,15 @@ def test_rasterize_max_covers_large_triangles():
     sub = subdivide(tri, 3)
     assert sub.shape == (9, 3, 3)
     assert np.isclose(np.abs(face_normals(sub)[:, 2]).sum(), np.abs(face_normals(tri)[:, 2]).sum())
+
+
+def test_cross_products_and_lengths_are_numpys_to_the_bit():
+    # faceted's own products keep every world the same to the hash as with np.cross and np.linalg.norm
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(1000, 3)) * 50.0, rng.normal(size=(1000, 3)) * 0.01
+    assert np.array_equal(cross3(a, b), np.cross(a, b))
+    assert np.array_equal(cross3(a[:, None], b[None, :3]), np.cross(a[:, None], b[None, :3]))
+    assert np.array_equal(row_lengths(a), np.linalg.norm(a, axis=1))
 
 
 def test_cell_raiser_raises_every_cell_each_box_touches_and_no_other():
