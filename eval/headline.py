@@ -39,6 +39,7 @@ def _strict_best(rows: dict) -> dict:
     out = {"best_strict": best, "best_strict_delta_fine": scored[best]["delta_fine"]}
     plane = rows["ground_plane"].get("real_strict")
     if plane and plane.get("delta_fine") is not None:
+        out["strict_plane_delta_fine"] = plane["delta_fine"]
         out["best_strict_margin_over_plane"] = scored[best]["delta_fine"] - plane["delta_fine"]
     return out
 

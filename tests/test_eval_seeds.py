@@ -73,7 +73,7 @@ def test_headline_scores_the_strict_real_test_by_delta_1_15_against_the_plane():
     h = headline_numbers(doc, {"real_test": "lewis", "strict_real_test": "lewis_strict"})
     assert h["best_real"] == "syn" and h["best_strict"] == "ft"
     assert h["best_strict_delta_fine"] == pytest.approx(0.85)
-    assert h["best_strict_margin_over_plane"] == pytest.approx(0.08)
+    assert h["best_strict_margin_over_plane"] == pytest.approx(0.08) and h["strict_plane_delta_fine"] == 0.77
     assert h["rows"]["ft"]["real_strict"]["delta_fine_std_seeds"] == pytest.approx(np.std([0.84, 0.86], ddof=1))
     assert h["rows"]["ft"]["real"]["delta_fine"] is None             # no delta_1.15 in those aggregates
     assert "best_strict" not in headline_numbers(doc, {"real_test": "lewis"})

@@ -112,7 +112,8 @@ def headline_blocks(doc: dict) -> list:
             parts += [f" On the well-triangulated points ({h['strict_real_test']}) the best by δ1.15 is "
                       f"{h['best_strict']} at ", Num("headline/best_strict_delta_fine")]
             if "best_strict_margin_over_plane" in h:
-                parts += [", ", Num("headline/best_strict_margin_over_plane"), " against the fitted plane's"]
+                parts += [" against the fitted plane's ", Num("headline/strict_plane_delta_fine"), " (a margin of ",
+                          Num("headline/best_strict_margin_over_plane"), ")"]
             parts.append(".")
         blocks.append(("p", parts))
     return blocks
