@@ -1,13 +1,14 @@
 """The colour-by-distance profile (eval/realism/distance_profile.py) on a sequence with a known answer: two colours at
-two distances land in their own bins with their own L* and chroma, masked pixels count nowhere; and the sky and
-weather of a rendered sequence read back from its meta.json."""
+two distances land in their own bins with their own L* and chroma (and no detail: each half is one colour), masked
+pixels count nowhere; detail is measured at one scale whatever an image's own size; and the sky and weather of a
+rendered sequence read back from its meta.json."""
 
 import json
 
 import numpy as np
 import pytest
 
-from eval.realism.distance_profile import distance_profile
+from eval.realism.distance_profile import distance_profile, lightness_detail
 from eval.realism.inputs import haze_distance_of, sequence_folders, under_clear_sky
 from eval.realism.statistics import lab_pixels
 from render.sequence import SequenceWriter
@@ -46,7 +47,20 @@ def test_each_colour_lands_in_the_bin_of_its_distance(tmp_path):
     assert near["L"] == pytest.approx(green[0], abs=0.01) and far["L"] == pytest.approx(grey[0], abs=0.01)
     assert near["chroma"] == pytest.approx(np.hypot(green[1], green[2]), abs=0.01)
     assert far["chroma"] < 1.0 and near["a"] < -20.0                # the grey has no colour, the green is green
+    assert near["detail"] < 0.5 and far["detail"] < 0.5             # only the seam between the halves has a gradient
     assert all(r["pixels"] == 0 and r["L"] is None for k, r in by_bin.items() if k not in ((100.0, 200.0), (400.0, 800.0)))
+
+
+def test_detail_is_the_lightness_gradient_at_the_chosen_width():
+    """A ramp rising 2 L* a pixel at 64 px across reads 2 at width 64 whether it is sampled at 64 or 256 pixels, and a
+    ramp along the rows reads the same; 256 px read at their own width give the finer sampling's 0.5."""
+    for w in (64, 256):
+        x = (np.arange(w) + 0.5) * 64 / w
+        ramp = np.tile(2.0 * x, (w // 2, 1))
+        inner = (slice(w // 8, -w // 8), slice(w // 8, -w // 8))          # Sobel's border rows left out
+        assert lightness_detail(ramp, 64)[inner] == pytest.approx(2.0, rel=1e-3)
+        assert lightness_detail(np.ascontiguousarray(ramp[:, : w // 2].T), 32)[inner] == pytest.approx(2.0, rel=1e-3)
+    assert lightness_detail(ramp, 256)[inner] == pytest.approx(0.5, rel=1e-3)
 
 
 def test_sky_and_weather_of_a_rendered_sequence(tmp_path):
