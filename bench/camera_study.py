@@ -52,6 +52,7 @@ def main() -> None:
     parser.add_argument("--models", nargs="+", required=True, help="experiments of the plan to score")
     parser.add_argument("--tests", nargs="+", required=True, help="test references: lewis:all, caliterra, syn_test:test")
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
+    parser.add_argument("--seeds", type=int, nargs="+", help="train and score these seeds instead of the plan's")
     parser.add_argument("--flip-average", action="store_true",
                         help="score every model with test-time flip averaging (train/inference.py)")
     parser.add_argument("--checkpoint", choices=["best", "last"], default="best",
@@ -59,7 +60,7 @@ def main() -> None:
                              "last.pt (the end of the run: where a decayed learning rate leaves it)")
     parser.add_argument("--out", help="write the scores (the report's group documents) to this JSON file")
     args = parser.parse_args()
-    runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers)
+    runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers, args.seeds)
     runner.flip_average |= args.flip_average            # on where the budget or the command asks for it
     runner.score_last = args.checkpoint == "last"
     scores = score_tests(runner, list(args.models), list(args.tests))

@@ -62,9 +62,10 @@ def main() -> None:
                         help="what sorts the pixels into bands: their ground-truth distance, or the distance the level "
                              "ground of the camera's attitude gives them (blind to the noise of the truth)")
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
+    parser.add_argument("--seeds", type=int, nargs="+", help="train and score these seeds instead of the plan's")
     parser.add_argument("--out", help="write the bands to this JSON file")
     args = parser.parse_args()
-    runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers)
+    runner = trained_runner(args.plan, args.budget, args.models, args.tests, args.workers, args.seeds)
     docs = {}
     for test in args.tests:
         docs[test] = distance_scores(runner, list(args.models), test, args.edges, args.band_by)

@@ -102,9 +102,10 @@ def main() -> None:
                         help="the SfM matching the plan's reference was made with")
     parser.add_argument("--band-by", choices=BAND_KEYS, default="truth")
     parser.add_argument("--workers", type=int, default=1, help="training processes for the models not yet trained")
+    parser.add_argument("--seeds", type=int, nargs="+", help="train and score these seeds instead of the plan's")
     parser.add_argument("--out", help="write the figures to this JSON file")
     args = parser.parse_args()
-    runner = trained_runner(args.plan, args.budget, args.models, [args.test], args.workers)
+    runner = trained_runner(args.plan, args.budget, args.models, [args.test], args.workers, args.seeds)
     sequences = runner.frames_of(args.test)
     if len(sequences) != 1 or not runner.is_real(args.test):
         raise UserError(f"{args.test} is not one real sequence: name an unfolded real test, e.g. lewis:all")

@@ -25,10 +25,13 @@ def main() -> None:
     parser.add_argument("--budget", required=True)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--experiments", nargs="*", default=[], help="only these (and what they start from)")
+    parser.add_argument("--seeds", type=int, nargs="+", help="train these seeds instead of the plan's")
     args = parser.parse_args()
     plan = load_plan(args.plan, args.budget)
     if args.experiments:
         plan.narrow(args.experiments)
+    if args.seeds:
+        plan.use_seeds(args.seeds)
     runner = PlanRunner(plan)
     runner.prepare_data()
     runner.train_all(args.workers)

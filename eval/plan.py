@@ -125,6 +125,18 @@ class Plan:
     seeds: list[int] = field(default_factory=lambda: [0])
     datasets: dict[str, DatasetEntry] = field(default_factory=dict)
     camera: dict = field(default_factory=dict)      # [camera]: models, tests
+    seed_folders: bool | None = None                # runs in seed-<s> folders; None: when there are several seeds
+
+    def __post_init__(self):
+        if self.seed_folders is None:
+            self.seed_folders = len(self.seeds) > 1
+
+    def use_seeds(self, seeds: list[int]) -> None:
+        """Train and score these seeds instead of the plan's (bench scripts' --seeds: more seeds for one comparison).
+        The runs stay where the plan's own seeds put them: seed-<s> folders whenever either has several seeds."""
+        check_seeds(seeds, "--seeds")
+        self.seeds = [int(s) for s in seeds]
+        self.seed_folders = self.seed_folders or len(self.seeds) > 1
 
     def narrow(self, names: list[str], tests: list[str] = ()) -> None:
         """Keep only the experiments named (and, transitively, what they are fine-tuned from or taught by) and only
@@ -145,7 +157,7 @@ class Plan:
     def run_dir(self, experiment: str, seed: int | None = None) -> Path:
         """runs/<budget>/<experiment>, with a seed-<s> folder below it for every seed but a lone one."""
         base = self.runs / self.budget_name / experiment
-        return base if seed is None or len(self.seeds) == 1 else base / f"seed-{seed}"
+        return base if seed is None or not self.seed_folders else base / f"seed-{seed}"
 
     def test_sequences(self) -> list[str]:
         names = list(self.matrix.get("test", []))
@@ -153,6 +165,16 @@ class Plan:
             if extra not in names:
                 names.append(extra)
         return names
+
+
+def check_seeds(seeds: list[int], where: str) -> None:
+    """UserError unless seeds is a non-empty list of different training seeds, none negative."""
+    if not seeds:
+        raise UserError(f"{where} names no seed; give at least one")
+    if len(set(seeds)) != len(seeds):
+        raise UserError(f"{where} {list(seeds)} repeat a seed; every training seed must be different")
+    if min(seeds) < 0:
+        raise UserError(f"{where} {list(seeds)}: a training seed must be 0 or more")
 
 
 def plan_references(plan: Plan) -> list[str]:
@@ -323,8 +345,7 @@ def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = N
     if b.experiments:
         experiments = _budget_experiments(where, b.experiments, experiments, raw)
     seeds = [int(s) for s in (b.seeds or raw.get("seeds") or [raw.get("seed", 0)])]
-    if len(set(seeds)) != len(seeds):
-        raise UserError(f"plan: seeds {seeds} repeat a seed; every training seed must be different")
+    check_seeds(seeds, "plan: seeds")
     plan = Plan(path, raw.get("title", path.stem), budget, b, Path(raw.get("runs", "runs/domain-gap")), sequences,
                 experiments, raw.get("matrix", {}), raw.get("generalisation", {}), raw.get("features", {}),
                 raw.get("sgbm", {}), raw.get("qualitative", {}), raw, seeds, datasets)

@@ -246,13 +246,17 @@ class PlanRunner:
         return self.predictors[(name, i)]
 
 
-def trained_runner(plan_path: str, budget: str, models: list[str], tests: list[str], workers: int = 1) -> PlanRunner:
+def trained_runner(plan_path: str, budget: str, models: list[str], tests: list[str], workers: int = 1,
+                   seeds: list[int] | None = None) -> PlanRunner:
     """A PlanRunner for chosen models and tests of a plan (bench/camera_study.py, bench/error_by_distance.py): the plan
-    narrowed to them, its data made and every model trained (finished runs reused), as `scenegen report` would."""
+    narrowed to them (and to seeds, when given), its data made and every model trained (finished runs reused), as
+    `scenegen report` would."""
     from eval.plan import load_plan
 
     plan = load_plan(plan_path, budget)
     plan.narrow(models, tests)
+    if seeds:
+        plan.use_seeds(seeds)
     runner = PlanRunner(plan)
     runner.prepare_data()
     runner.train_all(workers)

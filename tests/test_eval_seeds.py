@@ -127,6 +127,22 @@ def test_plan_seeds_datasets_folds_and_experiment_settings(tmp_path):
     assert quick.run_dir("a", 7) == quick.runs / "quick" / "a"   # one seed: no seed folder
 
 
+def test_more_seeds_for_one_comparison_keep_the_plans_run_folders(tmp_path):
+    """--seeds of the bench scripts: the plan's seed-<s> folders stay where they were, and a lone seed given to a plan
+    of several (or several to a plan of one) still gets its own folder; bad seed lists get one sentence."""
+    plan = _load(tmp_path)
+    plan.use_seeds([3, 6])
+    assert plan.seeds == [3, 6] and plan.run_dir("a", 3) == plan.runs / "full" / "a" / "seed-3"
+    plan.use_seeds([9])
+    assert plan.run_dir("a", 9).name == "seed-9"
+    quick = _load(tmp_path, budget="quick")
+    quick.use_seeds([7, 8])
+    assert quick.run_dir("a", 8).name == "seed-8"
+    for bad, says in (([1, 1], "repeat a seed"), ([], "names no seed"), ([-1], "0 or more")):
+        with pytest.raises(UserError, match=says):
+            plan.use_seeds(bad)
+
+
 FEW = """[budget.few]
 experiments = {chosen}
 [experiments.ft]
