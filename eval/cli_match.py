@@ -8,7 +8,7 @@ import re
 from pathlib import Path
 
 from eval.match.target import measure_target, open_target
-from eval.match.write_plan import WEATHER
+from eval.match.write_plan import WEATHER, WORLD_SIZE_RANGE_M
 from scenegen.atomic import atomic_write_json
 from scenegen.errors import UserError
 
@@ -49,6 +49,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--weather", default=None, choices=list(WEATHER),
                         help="the weather the photos were taken in: every world under it (default: the generator's "
                              "mix, a quarter overcast and a tenth in rain; both real surveys here are sunny: clear)")
+    parser.add_argument("--world-size", type=float, default=None, metavar="M",
+                        help="worlds M metres across instead of the size the photos' reach asks for, which stops at "
+                             "1,200 m (lewis at the cpu budget, six seeds: 1,600 m worlds 0.934 against 0.916 on its "
+                             "well-triangulated points, for 2.4x the render time)")
     parser.add_argument("--worlds", type=int, default=12, help="worlds of the plan flown to measure its own "
                                                                "envelope (ray cast; 0: skip)")
 
@@ -116,7 +120,7 @@ def table(doc: dict) -> str:
 def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, resolution: str = "", name: str = "",
                worlds: int = 12, log=print, camera_only: bool = False, match_brightness: bool = False,
                mixture: bool = False, shares: list[float] | None = None, landscapes: list[str] | None = None,
-               weather: str | None = None) -> dict:
+               weather: str | None = None, world_size: float | None = None) -> dict:
     from eval.match.figure import match_figure
     from eval.match.synthetic import measure_plan
     from eval.match.write_plan import (MATCHED_WORLD, matched_plan, mixture_plan, parse_landscapes, weather_settings,
@@ -136,6 +140,12 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
                         + " ".join(f"{v:g}" for v in shares))
     if mixture and camera_only:
         raise UserError("--mixture flies each target's own envelope and --camera-only keeps the base's: choose one")
+    low, high = WORLD_SIZE_RANGE_M
+    if world_size is not None and not low <= world_size <= high:
+        raise UserError(f"--world-size {world_size:g} must be between {low:g} and {high:g} metres (the generator's "
+                        f"smallest world and the largest measured)")
+    if world_size is not None and camera_only:
+        raise UserError("--camera-only keeps the base plan's worlds; --world-size would change them: choose one")
     landscape_mix = parse_landscapes(landscapes) if landscapes else None
     weather_world = weather_settings(weather) if weather else None
     base_raw = load_toml(base) if base else None
@@ -153,7 +163,8 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
         plan = mixture_plan(list(each.items()), target, base_raw, resolution, name or stem, match_brightness, shares)
     else:
         plan = matched_plan(target, base_raw, resolution, name or stem, camera_only, match_brightness)
-    world = {} if camera_only else {**MATCHED_WORLD, **world_size_setting(target, base_raw)}
+    size = {"size_m": float(world_size)} if world_size is not None else world_size_setting(target, base_raw)
+    world = {} if camera_only else {**MATCHED_WORLD, **size}
     world = {**world, **(landscape_mix or {}), **(weather_world or {})}
     if world:
         plan = with_landscapes(plan, world)
@@ -166,7 +177,7 @@ def match_real(real: list[str], out: str, base: str = "", sfm: bool = False, res
               + (" --mixture" if mixture else "")
               + (" --shares " + " ".join(f"{v:g}" for v in shares) if shares else "")
               + (" --landscapes " + " ".join(landscapes) if landscapes else "")
-              + (f" --weather {weather}" if weather else ""),
+              + (f" --weather {weather}" if weather else "") + (f" --world-size {world_size:g}" if world_size else ""),
               f"The target: {target['frames']} frames, {target['width']}x{target['height']}, horizontal field of view "
               f"{target['hfov_deg']:.1f} deg; (5th / 50th / 95th percentile)"]
     for key, label in KEYS:
@@ -202,7 +213,7 @@ def run(args) -> int:
         raise UserError(f"--worlds must be 0 or more, got {args.worlds}")
     doc = match_real(args.real, args.out, args.base, args.sfm, args.resolution, args.name, args.worlds,
                      camera_only=args.camera_only, match_brightness=args.match_brightness, mixture=args.mixture,
-                     shares=args.shares, landscapes=args.landscapes, weather=args.weather)
+                     shares=args.shares, landscapes=args.landscapes, weather=args.weather, world_size=args.world_size)
     print(table(doc))
     for label, pair in doc.get("targets", {}).items():
         print(f"\n{label} (its share of the worlds):\n" + table(pair))

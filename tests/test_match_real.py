@@ -188,6 +188,11 @@ def test_bad_inputs_are_one_sentence(tmp_path):
         match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), mixture=True, log=lambda m: None)
     with pytest.raises(UserError, match="--mixture"):
         match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), shares=[1.0], log=lambda m: None)
+    with pytest.raises(UserError, match="--world-size 2000 must be between 400 and 1600 metres"):
+        match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), world_size=2000.0, log=lambda m: None)
+    with pytest.raises(UserError, match="--camera-only keeps the base plan's worlds"):
+        match_real([str(tmp_path / "photos")], str(tmp_path / "p.toml"), world_size=1600.0, camera_only=True,
+                   log=lambda m: None)
     with pytest.raises(UserError, match="one positive number per REAL folder"):
         match_real([str(tmp_path / "photos")] * 2, str(tmp_path / "p.toml"), mixture=True, shares=[1.0, 0.0],
                    log=lambda m: None)
@@ -252,7 +257,8 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
 def test_a_mixture_of_an_oblique_and_a_nadir_flight_flies_each_one(tmp_path, oblique_flight):
     nadir = _rendered_flight(tmp_path / "nadir", 85.0, 0.0)
     out = tmp_path / "mixture.toml"
-    doc = match_real([str(oblique_flight), str(nadir)], str(out), worlds=2, mixture=True, log=lambda m: None)
+    doc = match_real([str(oblique_flight), str(nadir)], str(out), worlds=2, mixture=True, world_size=1600.0,
+                     log=lambda m: None)
     assert set(doc["targets"]) == {"seq", "nadir"}
     for label, pitch in (("seq", PITCH), ("nadir", 85.0)):
         target, flown = doc["targets"][label]["target"], doc["targets"][label]["synthetic"]
@@ -260,7 +266,8 @@ def test_a_mixture_of_an_oblique_and_a_nadir_flight_flies_each_one(tmp_path, obl
         assert flown["worlds_flown"] == 2 and pitch - 5 < flown["pitch_deg"][1] < pitch + 5
     plan = parse_plan(load_toml(out), "the written plan")
     assert plan.n_worlds() == 160 and {g.name.split("-")[0] for g in plan.groups} == {"seq", "nadir"}
-    assert any(line.startswith("#   scenegen match-real") and line.endswith("--mixture")
+    assert load_toml(out)["world"]["size_m"] == 1600.0                 # --world-size, not the photos' reach
+    assert any(line.startswith("#   scenegen match-real") and line.endswith("--mixture --world-size 1600")
                for line in out.read_text().splitlines())
 
 

@@ -240,6 +240,10 @@ MATCHED_WORLD = {"canopy_fill": True}
 # of the world's centre; at least the generator's own size, at most the largest size measured (1,200 m: rural worlds
 # of 5-8 M triangles that build in 8-16 s, urban 1.3 M in 3 s).
 MAX_MATCHED_WORLD_M = 1200.0
+# What `match-real --world-size` may ask for instead: from the generator's smallest world to the largest measured
+# (1,600 m: on lewis 0.934 +- 0.011 against the 1,200 m worlds' 0.916 +- 0.010 on the well-triangulated points, six
+# seeds, for 2.4x the pool's render time and 13 GB on 2 workers; BENCHMARKS.md "six seeds of the world sizes").
+WORLD_SIZE_RANGE_M = (400.0, 1600.0)
 
 
 def matched_world_size(target: dict, default_m: float) -> float:
