@@ -19,24 +19,21 @@ import argparse
 import copy
 import sys
 import tempfile
-import tomllib
 from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 import tomli_w  # noqa: E402
 
-from eval.realism.classifier import ClassifierSettings  # noqa: E402
 from eval.realism.crops import CropSettings  # noqa: E402
 from eval.realism.inputs import sequence_folders  # noqa: E402
 from eval.realism.measure import RealismSettings, measure_realism  # noqa: E402
+from eval.realism.statistics import STATISTICS  # noqa: E402
 from render.config import RenderConfig  # noqa: E402
 from render.dataset import build_dataset  # noqa: E402
 from scenegen.atomic import atomic_write_json  # noqa: E402
-from scenegen.camera import Intrinsics  # noqa: E402
+from scenegen.config import load_toml  # noqa: E402
 from scenegen.errors import UserError, run_script  # noqa: E402
-
-STATISTICS = ("colour_lab", "gradient", "spectrum_slope", "local_contrast")
 
 
 def variants(plan: dict) -> dict[str, dict]:
@@ -61,8 +58,7 @@ def small_plan(plan: dict, worlds: int, render: dict) -> dict:
 def pixels_per_radian(render: dict) -> float:
     """The focal length in pixels of the plan's own camera: the scale every variant is compared at."""
     cfg = RenderConfig(**{k: v for k, v in render.items() if k in ("resolution", "hfov_deg", "focal_mm", "sensor_mm")})
-    intr: Intrinsics = cfg.intrinsics()
-    return float(intr.fx)
+    return float(cfg.intrinsics().fx)
 
 
 def summary(doc: dict) -> dict:
@@ -85,10 +81,9 @@ def main() -> int:
     args = ap.parse_args()
     if args.worlds < 1:
         raise UserError(f"--worlds {args.worlds} must be at least 1")
-    plan = tomllib.loads(Path(args.plan).read_text())
+    plan = load_toml(args.plan)
     scale = pixels_per_radian(plan.get("render", {}))
-    settings = RealismSettings(crop=CropSettings(pixels_per_radian=scale), classifier=ClassifierSettings(),
-                               seeds=args.seeds)
+    settings = RealismSettings(crop=CropSettings(pixels_per_radian=scale), seeds=args.seeds)
     rows = {}
     with tempfile.TemporaryDirectory(prefix="bench-render-chain-") as tmp:
         for k, (label, render) in enumerate(variants(plan).items()):
