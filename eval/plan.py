@@ -21,6 +21,10 @@ Layout (see experiments/domain_gap.toml for a complete example)::
     [qualitative]          model = "<experiment>"
     [camera]               models = [...] (synthetic-only experiments), tests = [...]: the camera study, every model
                            on every test, side by side (a folded real sequence as "<name>:all": all of its frames)
+    [signals]              each real training signal's real-only model beside its models with synthetic data
+                           (eval/report/signals_section.py)
+    extends = "<plan>"     a study over another plan's definitions, with report sections of its own
+                           (eval/plan_extends.py)
 
 A test (in [matrix] test, [sgbm] test, synthetic_test, real_test) is a sequence name or "<dataset>:<split>",
 which stands for every world of that split, each scored on its own and then averaged. Every experiment is
@@ -37,7 +41,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from scenegen.config import load_toml
+from eval.plan_extends import named_experiments, read_plan_toml, with_dependencies
+from eval.report.signals_section import check_signals
 from scenegen.errors import UserError
 
 
@@ -299,7 +304,7 @@ def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = N
     """Read and check a plan file; relative paths are taken from the current folder. only (`scenegen report
     --experiments`) replaces the budget's experiments = [...] with a subset of the plan's experiments."""
     path = Path(path)
-    raw = load_toml(path)
+    raw = read_plan_toml(path)
     b = _budget(raw, budget)
     where = f"[budget.{budget}] experiments"
     if only:
@@ -342,6 +347,11 @@ def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = N
         if exp.teacher and "pseudo" not in exp.train.get("real_supervision", []):
             raise UserError(f"plan: experiment {exp.name!r} names a teacher but its train.real_supervision has no "
                             f"\"pseudo\"; add it, or drop the teacher")
+    if "extends" in raw and not b.experiments:       # a study over its base: what its own sections name
+        b.experiments, where = with_dependencies(named_experiments(raw), experiments), "the plan's sections"
+        if not b.experiments:
+            raise UserError(f"plan {path} extends {raw['extends']} but its sections name no experiment; name some in "
+                            f"[matrix], [signals] or [camera]")
     if b.experiments:
         experiments = _budget_experiments(where, b.experiments, experiments, raw)
     seeds = [int(s) for s in (b.seeds or raw.get("seeds") or [raw.get("seed", 0)])]
@@ -369,6 +379,7 @@ def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = N
     realism = raw.get("realism", {})
     _tests("[realism]", list(realism.get("synthetic", [])) + list(realism.get("real", [])), sequences, datasets)
     _check_camera(plan.raw.get("camera", {}), experiments, sequences, datasets)
+    check_signals(plan.raw.get("signals", {}), experiments, plan.matrix.get("test", []))
     plan.camera = dict(plan.raw.get("camera", {}))
     if "compare" in plan.sgbm:
         _require_names("[sgbm] compare", [plan.sgbm["compare"]], experiments, "experiment")

@@ -29,6 +29,7 @@ from eval.report.matrix_section import gap_numbers, matrix_section
 from eval.report.qualitative import qualitative_section
 from eval.report.realism_block import realism_section
 from eval.report.sgbm_section import sgbm_section
+from eval.report.signals_section import signal_numbers
 from render.sequence import Sequence, read_sequence
 from scenegen.lifetime import die_with_parent
 
@@ -305,6 +306,7 @@ def run_plan(plan: Plan, log=print, workers: int = 1) -> tuple[dict, dict]:
         "distance": distance_section(r),
     }
     doc["headline"] = headline_numbers(doc, plan.matrix)
+    doc["signals"] = signal_numbers(doc, plan.raw.get("signals", {}))
     doc["qualitative"], qual_arrays = qualitative_section(r, scores["per_image"])
     doc["per_image"] = scores["per_image"]
     doc["config"] = {"plan_file": str(plan.path), "plan": plan.raw, "budget_settings": asdict(plan.budget),

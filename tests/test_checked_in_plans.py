@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from eval.plan import load_plan as load_report_plan
-from scenegen.config import load_toml
+from eval.plan_extends import read_plan_toml
 from scenegen.dataset.plan import load_plan as load_dataset_plan
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,7 +23,7 @@ def test_every_dataset_plan_parses(path):
 @pytest.mark.parametrize("path", sorted((ROOT / "experiments").glob("*.toml")), ids=lambda p: p.name)
 def test_every_budget_of_every_report_plan_loads(path, monkeypatch):
     monkeypatch.chdir(ROOT)                    # the plans name their files relative to the project
-    for budget in load_toml(path).get("budget", {}):
+    for budget in read_plan_toml(path.relative_to(ROOT)).get("budget", {}):
         plan = load_report_plan(path.relative_to(ROOT), budget)
         assert plan.experiments, f"[budget.{budget}] of {path.name} has no experiments"
         for entry in plan.datasets.values():

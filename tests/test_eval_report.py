@@ -84,6 +84,12 @@ model = "mix50"
 [camera]
 models = ["syn"]
 tests = ["real_test", "syn_test"]
+[signals]
+test = "real_test"
+strict_test = "real_test_strict"
+synthetic_test = "syn_test"
+synthetic_only = "syn"
+photometric = {{ real_only = "real", with_synthetic = ["mix50"] }}
 """
 
 
@@ -170,6 +176,17 @@ def test_smoke_report_files_and_numbers(smoke_report):
     assert strict["n_pixels"] < doc["groups"]["real_test"]["baselines"]["constant"]["n_pixels"]
     assert doc["headline"]["best_strict"] in doc["matrix"]
     assert "camera/groups/real_test/experiments/syn/delta_1.25" in paths
+    # The real-signal table: the mix paired seed by seed with the real-only and the synthetic-only model.
+    signal = doc["signals"]["signals"]["photometric"]
+    mix, real, syn = (doc["matrix"][n]["real_test"]["per_seed"]["delta_1.25"] for n in ("mix50", "real", "syn"))
+    gain = signal["rows"]["mix50"]["gain_over_real_only"]
+    assert gain["per_seed"] == pytest.approx(np.subtract(mix, real)) and gain["n_seeds"] == 2
+    assert gain["mean"] == pytest.approx(np.mean(np.subtract(mix, real)))
+    assert signal["rows"]["mix50"]["gain_over_synthetic_only"]["mean"] == pytest.approx(np.mean(np.subtract(mix, syn)))
+    assert signal["rows"]["mix50"]["strict_fine"]["mean"] == pytest.approx(
+        doc["matrix"]["mix50"]["real_test_strict"]["delta_1.15"])
+    assert "signals/signals/photometric/rows/mix50/gain_over_real_only/mean" in paths
+    assert "signals/signals/photometric/real_only_row/real/mean" in paths
     # Error by distance: the camera study's model on its real test, band by band, over the same pixels as its
     # headline (every seed's bands add up to the pixels it was scored on), with the trivial predictions beside it.
     bands = doc["distance"]["tests"]["real_test"]
@@ -206,7 +223,7 @@ def test_smoke_report_opens_in_headless_chromium(smoke_report, tmp_path):
     shot = tmp_path / "shot.png"
     proc = subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                            "--disable-component-update", "--disable-sync", "--no-first-run",
-                           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1200,1800",
+                           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1200,4000",
                            f"--screenshot={shot}", (root / "out" / "report.html").resolve().as_uri()],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -8,6 +8,7 @@ from pathlib import Path
 from eval.realism.figures import write_figures as realism_figures
 from eval.report import figures as F
 from eval.report.blocks import Num, lookup
+from eval.report.signals_section import signals_blocks
 from scenegen.depth_metrics import __doc__ as METRIC_DEFINITIONS
 
 HEADLINE = "delta_1.25"
@@ -202,6 +203,8 @@ def sections(doc: dict, figs: dict[str, str]) -> list[tuple[str, list]]:
         out.append(("0. Headline", headline_blocks(doc)))
     if doc.get("camera"):
         out.append(("0b. Train for the target's camera and flights", camera_blocks(doc)))
+    if doc.get("signals"):
+        out.append(("0c. Real frames that teach: each real signal, with and without synthetic data", signals_blocks(doc)))
     # 1. data
     rows = [[name, d["kind"], Num(f"data/{name}/frames"), Num(f"data/{name}/gt_frames"), d["resolution"],
              Num(f"data/{name}/mean_luminance"), Num(f"data/{name}/contrast"), Num(f"data/{name}/mean_gradient"),
