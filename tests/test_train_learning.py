@@ -200,6 +200,11 @@ def test_real_frames_learn_from_a_teachers_labels(worlds, tmp_path):
     assert first > 0 and last < 0.8 * first, (first, last)
     net, const = _delta(student / "last.pt", worlds["test"])
     assert net > const + 0.1, (net, const)
+    # With the SfM points too, the labels brought to their depth by a smooth local scale (train/pseudo_labels.py).
+    local = train(_cfg(worlds, tmp_path / "local", data=[], real=real, supervision="depth", max_steps=3,
+                       real_supervision=["sfm", "pseudo"], teacher=str(teacher / "last.pt"), pseudo_scale="local"),
+                  log=lambda s: None)
+    assert all(r["depth"] > 0 for r in _records(local, "train"))
 
 
 def test_a_real_only_run_chooses_its_checkpoint_on_held_out_sfm_depth(worlds, tmp_path):

@@ -7,6 +7,7 @@ import dataclasses
 from scenegen.config import add_dataclass_arguments, load_toml, resolve_config
 from train.config import HELP_TEXTS, INIT_RESOLUTION, TrainConfig, apply_preset
 from train.precision import PRECISIONS
+from train.pseudo_labels import PSEUDO_SCALES
 from train.triplets import REFERENCES
 
 HELP = "train the self-supervised depth network"
@@ -15,7 +16,7 @@ HELP = "train the self-supervised depth network"
 def add_arguments(parser) -> None:
     add_dataclass_arguments(parser, TrainConfig, help_texts=HELP_TEXTS,
                             choices={"device": ["auto", "cpu", "cuda"], "precision": list(PRECISIONS),
-                                     "references": list(REFERENCES)})
+                                     "references": list(REFERENCES), "pseudo_scale": list(PSEUDO_SCALES)})
 
 
 def config_from_args(args) -> TrainConfig:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from scenegen.errors import UserError
 from train.networks import DEPTH_OUTPUTS, POSE_INPUTS
 from train.precision import PRECISIONS
+from train.pseudo_labels import PSEUDO_SCALES
 from train.schedule import LR_SCHEDULES
 from train.supervision import DEPTH_LOSSES, SUPERVISION_MODES
 from train.triplets import REFERENCES
@@ -72,6 +73,7 @@ class TrainConfig:
     # --supervision depth+pose, its GPS-scaled poses in their warps, as synthetic triplets have exact ones.
     real_supervision: list[str] = field(default_factory=lambda: ["photometric"])
     teacher: str = ""                 # --real-supervision pseudo: the checkpoint whose predictions label real frames
+    pseudo_scale: str = "global"      # with sfm too: the labels brought to the SfM's scale per frame or locally
     supervision_max_depth: float = 0.0  # > 0: only depth nearer than this supervises (0: the sequences' own maximum)
     depth_loss: str = "silog"         # silog: Eigen's scale-invariant log loss; ssi: MiDaS's scale-and-shift-invariant
                                       # loss on disparity with gradient matching (train/supervision.py)
@@ -145,6 +147,9 @@ HELP_TEXTS = {
                         "predicts where it agrees with itself under a mirror)",
     "teacher": "with --real-supervision pseudo: the checkpoint that labels the real frames (e.g. a synthetic-only "
                "model; the student of one round can teach the next)",
+    "pseudo_scale": "with --real-supervision sfm pseudo: global (the labels brought to the SfM's scale by one median "
+                    "ratio a frame) or local (by a smooth field of the SfM points' ratios, labels kept only within "
+                    "reach of SfM points: the depth from the SfM, the shape between its points from the teacher)",
     "pose_weight": "weight of the pose loss (metres + 50 x radians) with --supervision depth+pose",
     "depth_output": "how the network's sigmoid becomes depth: disparity (the paper's), log, or auto "
                     "(disparity with --supervision none, log otherwise; with --init the checkpoint's)",
@@ -262,6 +267,11 @@ def validate(cfg: TrainConfig) -> TrainConfig:
     if "pseudo" in cfg.real_supervision and cfg.supervision == "depth+pose" and "sfm" not in cfg.real_supervision:
         raise UserError("--real-supervision pseudo labels depth at the teacher's scale, not in metres; with --supervision "
                         "depth+pose add sfm (the labels are brought to the SfM's scale) or use --supervision depth")
+    if cfg.pseudo_scale not in PSEUDO_SCALES:
+        raise UserError(f"--pseudo-scale {cfg.pseudo_scale} is not one of {', '.join(PSEUDO_SCALES)}")
+    if cfg.pseudo_scale == "local" and not {"sfm", "pseudo"} <= set(cfg.real_supervision):
+        raise UserError("--pseudo-scale local brings a teacher's labels to the real frames' SfM depth; it needs "
+                        "--real-supervision sfm pseudo")
     if ("pseudo" in cfg.real_supervision) != bool(cfg.teacher):
         raise UserError("--real-supervision pseudo and --teacher CKPT go together: the teacher labels the real frames")
     if cfg.supervision != "none" and not cfg.data and not {"sfm", "pseudo"} & set(cfg.real_supervision):

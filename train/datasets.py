@@ -98,7 +98,7 @@ class SequenceSource:
             self._cache[key] = self.labeller.label(self.frame(pos), canvas_intrinsics(self.sequence.intrinsics,
                                                                                       self.placement),
                                                    self.sequence.frames[pos].camera_to_world)
-        return merge_with_sfm(self.depth_at(pos), self._cache[key]) if known else self._cache[key]
+        return merge_with_sfm(self.depth_at(pos), self._cache[key], self.labeller.scale) if known else self._cache[key]
 
     def val_frames(self, limit: int) -> list[int]:
         """Up to `limit` held-out positions, evenly spread."""

@@ -94,7 +94,7 @@ def build_data(cfg: TrainConfig) -> tuple[TripletData, list[Sequence], ModelCame
     if "pseudo" in cfg.real_supervision:
         from train.pseudo_labels import PseudoLabeller
 
-        labeller = PseudoLabeller(cfg.teacher)
+        labeller = PseudoLabeller(cfg.teacher, scale=cfg.pseudo_scale)
     open_ = lambda seq, real: open_source(seq, camera, cfg.frame_offset, cfg.target_flow, val_fraction, real,  # noqa: E731
                                           supervised=sfm if real else cfg.supervision != "none",
                                           depth_cap=cfg.supervision_max_depth, labeller=labeller if real else None,
