@@ -161,3 +161,4 @@ def test_signal_numbers_pick_the_best_synthetic_row_and_the_best_signal_alone():
     assert out["signals"]["photometric"]["rows"]["mix"]["gain_over_real_only"]["beyond_spread"] is True
     assert out["baselines"] == {"ground_plane": 0.86}
     assert sfm["rows"]["ft"]["synthetic"] is None                               # no synthetic test named
+    assert out["tied_with_best_alone"] == []                                    # 0.5-0.6 against 0.9-0.92

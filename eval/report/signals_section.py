@@ -139,8 +139,13 @@ def signal_numbers(doc: dict, table: dict) -> dict:
         best = max(rows, key=lambda n: rows[n]["real"]["mean"]) if rows else None
         out["signals"][signal] = {"real_only": entry["real_only"], "real_only_row": base, "rows": rows,
                                   "best_with_synthetic": best}
-    alone = {s: v["real_only_row"]["real"]["mean"] for s, v in out["signals"].items()}
-    out["best_signal_alone"] = max(alone, key=alone.get) if alone else None
+    alone = {s: v["real_only_row"]["real"] for s, v in out["signals"].items()}
+    if alone:
+        best = max(alone, key=lambda s: alone[s]["mean"])
+        out["best_signal_alone"] = best
+        # Signals whose real-only figure is within the larger spread over seeds of theirs and the best's.
+        out["tied_with_best_alone"] = [s for s in alone if s != best and None not in (alone[s]["std"], alone[best]["std"])
+                                       and alone[best]["mean"] - alone[s]["mean"] <= max(alone[s]["std"], alone[best]["std"])]
     return out
 
 
@@ -173,8 +178,8 @@ def _verdict(signal: str, s: dict) -> list:
               None: "one seed cannot judge it"}[gain["beyond_spread"]]
     helps = "helps" if gain["beyond_spread"] else ("does not measurably help" if gain["beyond_spread"] is False
                                                    else "cannot be judged")
-    return [f"With {signal}, synthetic data {helps}: the best model with it ({best}) is ", Num(f"{path}/mean"),
-            f" above real only ({s['real_only']}), {judged} (", Num(f"{path}/noise"), ")."]
+    return [f"With {signal}, synthetic data {helps}: the best model with it ({best}) scores ", Num(f"{path}/mean"),
+            f" against real only ({s['real_only']}), {judged} (", Num(f"{path}/noise"), ")."]
 
 
 def signals_blocks(doc: dict) -> list:
@@ -200,10 +205,14 @@ def signals_blocks(doc: dict) -> list:
     blocks = [("p", intro), ("table", head, rows)]
     if s.get("best_signal_alone"):
         best = s["best_signal_alone"]
-        blocks.append(("p", [f"On its own the {best} signal teaches most of the {len(s['signals'])}: real only with it "
-                             f"reaches ",
-                             Num(f"signals/signals/{best}/real_only_row/real/mean")]
-                       + ([" against the fitted plane's ", Num("signals/baselines/ground_plane")]
-                          if "ground_plane" in s["baselines"] else []) + ["."]))
+        parts = ["Real only with each signal: "]
+        for k, signal in enumerate(s["signals"]):
+            parts += [", " if k else "", f"{signal} ", Num(f"signals/signals/{signal}/real_only_row/real/mean")]
+        if "ground_plane" in s["baselines"]:
+            parts += [" (the fitted plane ", Num("signals/baselines/ground_plane"), ")"]
+        tied = s.get("tied_with_best_alone", [])
+        parts.append(f"; the highest is {best}" + (f", with {', '.join(tied)} within the spread over seeds of it."
+                                                    if tied else ", beyond the spread over seeds of every other."))
+        blocks.append(("p", parts))
     blocks += [("p", _verdict(signal, v)) for signal, v in s["signals"].items()]
     return blocks
