@@ -9,6 +9,8 @@ on a clean reference delta_1.25 saturates for every good model and the fitted pl
 
 from __future__ import annotations
 
+from eval.seed_stats import beyond_spread
+
 HEADLINE = "delta_1.25"
 FINE = "delta_1.15"
 CAPPED = "@100m"
@@ -92,8 +94,5 @@ def headline_numbers(doc: dict, matrix_keys: dict) -> dict:
             spreads = [_spread(with_synthetic[top]["real"]), _spread(models[real_only]["real"])]
             out["best_with_synthetic"] = top
             out["synthetic_gain_over_real_only"] = gain
-            # A gain counts when it exceeds the larger spread over seeds; one seed has none to judge by (None).
-            noise = None if None in spreads else max(spreads)
-            out["synthetic_gain_spread"] = noise
-            out["synthetic_helped"] = None if noise is None else bool(gain > noise)
+            out["synthetic_gain_spread"], out["synthetic_helped"] = beyond_spread(gain, spreads)
     return out

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from eval.report.signals_section import signal_experiments
 from scenegen.config import load_toml
 from scenegen.errors import UserError
 
@@ -50,8 +51,6 @@ def read_plan_toml(path: Path) -> dict:
 
 def named_experiments(raw: dict) -> list[str]:
     """The experiments a plan's report sections name, in order: what an extending plan trains."""
-    from eval.report.signals_section import signal_experiments
-
     matrix = raw.get("matrix", {})
     names = [matrix.get(k) for k in ("sim_only", "real_only", "finetuned")] + list(matrix.get("mixes", []))
     names += list(raw.get("features", {}).get("models", [])) + list(raw.get("camera", {}).get("models", []))

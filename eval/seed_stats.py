@@ -8,9 +8,16 @@ import numpy as np
 from scenegen.depth_metrics import METRIC_KEYS
 
 
-def _std(values: list[float]) -> float | None:
+def sample_std(values) -> float | None:
     """Sample standard deviation (n - 1): the spread a reader compares differences with; None for one value."""
     return float(np.std(values, ddof=1)) if len(values) > 1 else None
+
+
+def beyond_spread(gain: float, spreads: list[float | None]) -> tuple[float | None, bool | None]:
+    """(noise, verdict): a gain between two models counts where it exceeds the larger of their spreads over seeds;
+    one seed has no spread to judge by (None, None)."""
+    noise = None if None in spreads else max(spreads)
+    return noise, None if noise is None else bool(gain > noise)
 
 
 def combine_seeds(per_seed: list[dict | None], keys: tuple[str, ...] = METRIC_KEYS) -> dict:
@@ -23,7 +30,7 @@ def combine_seeds(per_seed: list[dict | None], keys: tuple[str, ...] = METRIC_KE
     for key in keys:
         values = [float(a[key]) for a in rows if a.get(key) is not None]
         out[key] = float(np.mean(values)) if values else None
-        out["std_seeds"][key] = _std(values)
+        out["std_seeds"][key] = sample_std(values)
         out["per_seed"][key] = values
     return out
 
@@ -50,8 +57,8 @@ def combine_worlds(per_world: dict[str, list[dict | None]], keys: tuple[str, ...
         seed_means = [float(np.nanmean(table[:, s])) for s in range(n_seeds) if np.isfinite(table[:, s]).any()]
         world_means = {name: float(np.nanmean(table[w])) for w, name in enumerate(worlds) if np.isfinite(table[w]).any()}
         out[key] = float(np.mean(seed_means)) if seed_means else None
-        out["std_seeds"][key] = _std(seed_means)
-        out["std_worlds"][key] = _std(list(world_means.values()))
+        out["std_seeds"][key] = sample_std(seed_means)
+        out["std_worlds"][key] = sample_std(list(world_means.values()))
         out["per_seed"][key] = seed_means
         out["per_world"][key] = world_means
     return out

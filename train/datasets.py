@@ -94,11 +94,11 @@ class SequenceSource:
         from train.pseudo_labels import merge_with_sfm
 
         key = ("pseudo", pos)
-        if key not in self._cache:
-            self._cache[key] = self.labeller.label(self.frame(pos), canvas_intrinsics(self.sequence.intrinsics,
-                                                                                      self.placement),
-                                                   self.sequence.frames[pos].camera_to_world)
-        return merge_with_sfm(self.depth_at(pos), self._cache[key], self.labeller.scale) if known else self._cache[key]
+        if key not in self._cache:       # the labels, merged with the frame's SfM depth where it has some: once a frame
+            labels = self.labeller.label(self.frame(pos), canvas_intrinsics(self.sequence.intrinsics, self.placement),
+                                         self.sequence.frames[pos].camera_to_world)
+            self._cache[key] = merge_with_sfm(self.depth_at(pos), labels, self.labeller.scale) if known else labels
+        return self._cache[key]
 
     def val_frames(self, limit: int) -> list[int]:
         """Up to `limit` held-out positions, evenly spread."""

@@ -5,10 +5,11 @@ teacher brings to its own camera); a pixel is kept where the teacher agrees with
 the mean of the two predictions. With the real frames' own SfM as well, the labels are brought to the SfM's scale
 and the SfM points win at their pixels: one scale for the frame (PSEUDO_SCALES "global", the median ratio), or
 ("local") a scale that varies smoothly over the frame, the SfM points' log ratios to the labels averaged with a
-Gaussian of LOCAL_SIGMA frame widths, with the labels kept only within reach of SfM points. A teacher's labels carry its
-biases (too near on near land, too near on far land): one scale per frame keeps them, the local scale takes the depth
-of the land from the SfM points and only the shape between them from the teacher. The student learns from them with its own augmentation (the labels follow
-the crop and flip of its images), and a round can be repeated with the student as the next teacher."""
+Gaussian of LOCAL_SIGMA frame widths, with the labels kept only within reach of SfM points. A teacher's labels carry
+its biases (too near on near land, too near on far land): one scale per frame keeps them, the local scale takes the
+depth of the land from the SfM points and only the shape between them from the teacher. The student learns from them
+with its own augmentation (the labels follow the crop and flip of its images), and a round can be repeated with the
+student as the next teacher."""
 
 from __future__ import annotations
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from eval.report.blocks import Num
+from eval.seed_stats import beyond_spread, sample_std
 from scenegen.errors import UserError
 
 HEADLINE = "delta_1.25"
@@ -77,20 +78,14 @@ def check_signals(table: dict, experiments: dict, tests: list[str]) -> None:
         raise UserError(f"plan: [signals] synthetic_only = {table['synthetic_only']!r} trains on real frames")
 
 
-def _std(values) -> float | None:
-    return float(np.std(values, ddof=1)) if len(values) > 1 else None
-
-
 def paired_gain(a: list[float], b: list[float]) -> dict | None:
     """a over b seed by seed: mean and spread of the differences, the seeds where a is higher, and the verdict."""
     if not a or len(a) != len(b):
         return None
     diff = np.asarray(a, float) - np.asarray(b, float)
-    spreads = [_std(a), _std(b)]
-    noise = None if None in spreads else max(spreads)
-    return {"mean": float(diff.mean()), "std": _std(diff), "per_seed": [float(d) for d in diff],
-            "higher_on": int((diff > 0).sum()), "n_seeds": int(diff.size), "noise": noise,
-            "beyond_spread": None if noise is None else bool(diff.mean() > noise)}
+    noise, verdict = beyond_spread(float(diff.mean()), [sample_std(a), sample_std(b)])
+    return {"mean": float(diff.mean()), "std": sample_std(diff), "per_seed": [float(d) for d in diff],
+            "higher_on": int((diff > 0).sum()), "n_seeds": int(diff.size), "noise": noise, "beyond_spread": verdict}
 
 
 def _kind(exp: dict) -> str:
