@@ -86,4 +86,4 @@ def test_worley_finds_the_nearest_feature_point_of_the_periodic_lattice():
                                     coords[y] - (j + points[j % cells, i % cells, 1])), (j % cells) * cells + i % cells)
                           for j in range(-1, cells + 1) for i in range(-1, cells + 1)]
             nearest, nearest_id = min(candidates)
-            assert dist[y, x] == pytest.approx(nearest, abs=1e-12) and ids[y, x] == nearest_id
+            assert dist[y, x] == nearest and ids[y, x] == nearest_id    # exact: the per-pixel hypot's value
