@@ -5,7 +5,11 @@ worker over a long sequence and over many sequences.
 Throughput is frames per wall second of a whole run (process starts, world building and Ray's start
 included), into a fresh folder each time. Parallel efficiency = time with one worker / (2 x time with
 two). On Ray, "1 worker" declares 2 CPUs per task on this 2-core machine, so that one task runs at a
-time. The memory run renders one sequence of ``--memory-frames`` frames at 192x96 in one worker process
+time. One worker is not a serial run, though: Cycles renders its frames on every core, so this ratio
+tends to 0.5 as a world gets cheaper to start and reaches 0.9 only where starting a world costs four
+times its frames. The textbook efficiency, time on one core / (2 x time with two workers on two), is the
+"serial" row's: one worker whose process and children are pinned to one core (os.sched_setaffinity), the
+work of a serial run; both executors' two-worker rows are set against it. The memory run renders one sequence of ``--memory-frames`` frames at 192x96 in one worker process
 and samples its resident memory as the frames appear. The load average before each run tells whether
 the machine was shared.
 
@@ -68,13 +72,20 @@ def _load() -> str:
     return "/".join(f"{v:.1f}" for v in os.getloadavg())
 
 
-def throughput(plan: Path, workers: int | None, ray: bool, tmp: Path, **options) -> dict:
+def throughput(plan: Path, workers: int | None, ray: bool, tmp: Path, one_core: bool = False, **options) -> dict:
+    """One dataset run; one_core pins this process, and so every worker it starts, to the first core it may use."""
     from render.dataset import build_dataset
 
     load = _load()
+    cores = os.sched_getaffinity(0)
     start = time.perf_counter()
-    manifest = build_dataset(plan, tmp / f"run-{time.time_ns()}", workers=workers,
-                             ray_address="local" if ray else None, log=lambda line: None, **options)
+    try:
+        if one_core:
+            os.sched_setaffinity(0, {min(cores)})
+        manifest = build_dataset(plan, tmp / f"run-{time.time_ns()}", workers=workers,
+                                 ray_address="local" if ray else None, log=lambda line: None, **options)
+    finally:
+        os.sched_setaffinity(0, cores)
     wall = time.perf_counter() - start
     frames = sum(e["frames"] for e in manifest["sequences"])
     return {"wall_s": wall, "frames": frames, "fps": frames / wall, "load_before": load}
@@ -188,20 +199,25 @@ def main() -> None:
         plan = throughput_plan(args.plan, tmp)
         one_at_a_time = tmp / "ray-1.toml"
         one_at_a_time.write_text(plan.read_text() + "\n[resources]\ncpus = 2.0\n")
-        configs = [("local", 1, plan, 1, False), ("local", 2, plan, 2, False),
-                   ("Ray local", 1, one_at_a_time, None, True), ("Ray local", 2, plan, None, True)]
+        configs = [("local", 1, plan, 1, False, False), ("local", 2, plan, 2, False, False),
+                   ("Ray local", 1, one_at_a_time, None, True, False), ("Ray local", 2, plan, None, True, False),
+                   ("serial", 1, plan, 1, False, True)]
         rows = {}
-        for where, n, plan_file, workers, ray in configs if "throughput" in parts else []:
-            runs = [throughput(plan_file, workers, ray, tmp, **options) for _ in range(args.repeat)]
+        for where, n, plan_file, workers, ray, one_core in configs if "throughput" in parts else []:
+            runs = [throughput(plan_file, workers, ray, tmp, one_core, **options) for _ in range(args.repeat)]
             rows[(where, n)] = min(runs, key=lambda r: r["wall_s"])
         if rows:
             print(f"plan: {args.plan}")
-            print("| executor | workers | sequences x frames | wall s | frames/s | parallel efficiency | load before |")
-            print("|---|---|---|---|---|---|---|")
+            print("| executor | workers | sequences x frames | wall s | frames/s | parallel efficiency against one "
+                  "worker | against one core (serial) | load before |")
+            print("|---|---|---|---|---|---|---|---|")
         for (where, n), r in rows.items():
             eff = rows[(where, 1)]["wall_s"] / (2 * r["wall_s"]) if n == 2 else None
-            print(f"| {where} | {n} | {r['frames']} frames | {r['wall_s']:.1f} | {r['fps']:.2f} | "
-                  f"{'' if eff is None else f'{eff:.2f}'} | {r['load_before']} |")
+            serial = rows[("serial", 1)]["wall_s"] / (2 * r["wall_s"]) if n == 2 else None
+            label = "1, pinned to one core" if where == "serial" else n
+            print(f"| {where} | {label} | {r['frames']} frames | {r['wall_s']:.1f} | {r['fps']:.2f} | "
+                  f"{'' if eff is None else f'{eff:.2f}'} | {'' if serial is None else f'{serial:.2f}'} | "
+                  f"{r['load_before']} |")
         if "short-long" in parts:
             short_against_long(tmp, **options)
         if "many" in parts:

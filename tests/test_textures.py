@@ -87,3 +87,29 @@ def test_worley_finds_the_nearest_feature_point_of_the_periodic_lattice():
                           for j in range(-1, cells + 1) for i in range(-1, cells + 1)]
             nearest, nearest_id = min(candidates)
             assert dist[y, x] == nearest and ids[y, x] == nearest_id    # exact: the per-pixel hypot's value
+
+
+def test_a_lazy_lattice_reads_what_drawing_it_whole_gives_and_leaves_the_generator_where_drawing_would():
+    from scenegen.worlds.noise import LAZY_LATTICE_VALUES, NoiseField, draw_lattice
+
+    n = int(np.sqrt(LAZY_LATTICE_VALUES)) + 3
+    eager, lazy = np.random.default_rng(11), np.random.default_rng(11)
+    for rng in (eager, lazy):
+        rng.integers(0, 2**31 - 1)                 # a bounded draw that leaves half a 64-bit word buffered
+    whole = eager.random((n, n))
+    lattice = draw_lattice(lazy, n)
+    assert not isinstance(lattice, np.ndarray)
+    after = [(rng.integers(0, 2**31 - 1, 4), rng.random(3), rng.integers(0, 7, 5)) for rng in (eager, lazy)]
+    assert all(np.array_equal(a, b) for a, b in zip(*after))     # what comes after is the same, buffer included
+    rows, cols = np.random.default_rng(2).integers(0, n, (2, 40, 7))
+    assert np.array_equal(lattice[rows, cols], whole[rows, cols])
+    assert np.array_equal(lattice[rows[:, :1], cols[:1, :]], whole[rows[:, :1], cols[:1, :]])   # outer indexing
+    # A field over such lattices is bit-identical to one over the drawn arrays, on scattered points and on a grid.
+    points = np.random.default_rng(4).uniform(-300.0, 300.0, (500, 2))
+    grid = np.stack(np.meshgrid(np.linspace(-40, 40, 90), np.linspace(10, 70, 80)), axis=-1)
+    lazy_field = NoiseField(np.random.default_rng(9), 2000.0, 2.0, octaves=2)
+    eager_field = NoiseField(np.random.default_rng(9), 2000.0, 2.0, octaves=2)
+    rng = np.random.default_rng(9)
+    eager_field._lattices = [rng.random((1000, 1000)), rng.random((2000, 2000))]
+    for xy in (points, grid):
+        assert np.array_equal(lazy_field(xy), eager_field(xy))

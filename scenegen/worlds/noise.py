@@ -31,15 +31,16 @@ def value_noise(lattice: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray
     p, q = lattice.shape
     u, v = np.asarray(u), np.asarray(v)
     if _on_image_grid(u, v):
-        # Separable on an image grid: each lattice row is interpolated along u once for all image rows,
-        # and each image row then takes two of those rows (whole-row copies instead of four per-pixel
-        # gathers). Every pixel gets the very same arithmetic as below, so the result is bit-identical
-        # (tests/test_textures.py); texture baking is about twice as fast.
+        # Separable on an image grid: each lattice row the image touches is interpolated along u once
+        # for all image rows, and each image row then takes two of those rows (whole-row copies instead
+        # of four per-pixel gathers). Every pixel gets the very same arithmetic as below, so the result
+        # is bit-identical (tests/test_textures.py); texture baking is about twice as fast.
         i0, i1, fu = _wrapped_cells(u[0], q)
         j0, j1, fv = _wrapped_cells(v[:, 0], p)
-        left = lattice[:, i0]
-        along_u = left + (lattice[:, i1] - left) * fu
-        top, bottom = along_u[j0], along_u[j1]
+        rows = np.unique(np.concatenate([j0, j1]))[:, None]
+        left = lattice[rows, i0[None, :]]
+        along_u = left + (lattice[rows, i1[None, :]] - left) * fu
+        top, bottom = along_u[np.searchsorted(rows[:, 0], j0)], along_u[np.searchsorted(rows[:, 0], j1)]
         return top + (bottom - top) * fv[:, None]
     i0, i1, fu = _wrapped_cells(u, q)
     j0, j1, fv = _wrapped_cells(v, p)
@@ -68,6 +69,51 @@ def fbm(rng: np.random.Generator, u: np.ndarray, v: np.ndarray, cells: int, octa
     return total / norm
 
 
+# A NoiseField lattice larger than this is drawn row by row where it is read (LazyLattice); smaller ones at once.
+LAZY_LATTICE_VALUES = 1 << 18
+
+
+class LazyLattice:
+    """An (n, n) lattice of ``rng.random((n, n))`` values that draws only the rows it is read at.
+
+    The generator is moved on past the whole lattice at once (``advance``: one 64-bit draw per value, as
+    ``random`` takes), so everything drawn after it is what it would have been; a row is drawn when first
+    read, from a copy of the generator moved to that row. A pasture's bumps at 1.5 m over a 2 km period
+    are 9 M values of which a flight's patch reads a few hundred rows (0.2 s of a rural world, 72 MB).
+    Indexing as an array's ``lattice[rows, cols]``, the values bit-identical to the array's."""
+
+    def __init__(self, rng: np.random.Generator, n: int):
+        self.shape = (n, n)
+        bitgen = rng.bit_generator
+        self._start = bitgen.state
+        after = bitgen.advance(n * n).state
+        # advance() drops a buffered 32-bit half-word that drawing doubles would have kept: put it back.
+        after["has_uint32"], after["uinteger"] = self._start["has_uint32"], self._start["uinteger"]
+        bitgen.state = after
+        self._kind = type(bitgen)
+        self._rows: dict[int, np.ndarray] = {}
+
+    def _row(self, r: int) -> np.ndarray:
+        if r not in self._rows:
+            bitgen = self._kind()
+            bitgen.state = self._start
+            self._rows[r] = np.random.Generator(bitgen.advance(r * self.shape[1])).random(self.shape[1])
+        return self._rows[r]
+
+    def __getitem__(self, index):
+        rows, cols = np.asarray(index[0]), index[1]
+        unique, inverse = np.unique(rows, return_inverse=True)
+        block = np.stack([self._row(int(r)) for r in unique])
+        return block[inverse.reshape(rows.shape), cols]
+
+
+def draw_lattice(rng: np.random.Generator, n: int) -> np.ndarray | LazyLattice:
+    """``rng.random((n, n))``, or the same values drawn where read when the lattice is large."""
+    if n * n > LAZY_LATTICE_VALUES and hasattr(rng.bit_generator, "advance"):
+        return LazyLattice(rng, n)
+    return rng.random((n, n))
+
+
 class NoiseField:
     """Fractal value noise over the plane in metres, drawn once and evaluated anywhere (fbm draws its
     lattices per call, so it cannot be sampled again at other points). Periodic with period_m.
@@ -79,7 +125,7 @@ class NoiseField:
                  persistence: float = 0.5):
         self.period_m = float(period_m)
         cells = max(int(round(period_m / wavelength_m)), 1)
-        self._lattices = [rng.random((cells * 2 ** k, cells * 2 ** k)) for k in range(octaves)]
+        self._lattices = [draw_lattice(rng, cells * 2 ** k) for k in range(octaves)]
         self._amplitudes = persistence ** np.arange(octaves)
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
@@ -87,9 +133,9 @@ class NoiseField:
         xy = np.asarray(xy, dtype=np.float64)
         u, v = xy[..., 0] / self.period_m, xy[..., 1] / self.period_m
         total = np.zeros(u.shape)
-        for lattice, amplitude in zip(self._lattices, self._amplitudes):
-            n = lattice.shape[0]
-            total += amplitude * value_noise(lattice, u * n, v * n)
+        for grid, amplitude in zip(self._lattices, self._amplitudes):
+            n = grid.shape[0]
+            total += amplitude * value_noise(grid, u * n, v * n)
         return total / self._amplitudes.sum()
 
 
