@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -78,6 +79,7 @@ def throughput(plan: Path, workers: int | None, ray: bool, tmp: Path, one_core: 
 
     load = _load()
     cores = os.sched_getaffinity(0)
+    cpu = _cpu_seconds()
     start = time.perf_counter()
     try:
         if one_core:
@@ -88,7 +90,16 @@ def throughput(plan: Path, workers: int | None, ray: bool, tmp: Path, one_core: 
         os.sched_setaffinity(0, cores)
     wall = time.perf_counter() - start
     frames = sum(e["frames"] for e in manifest["sequences"])
-    return {"wall_s": wall, "frames": frames, "fps": frames / wall, "load_before": load}
+    return {"wall_s": wall, "frames": frames, "fps": frames / wall, "load_before": load,
+            "cpu_s": None if ray else _cpu_seconds() - cpu}
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and its finished children (the local pool's workers end with the run;
+    Ray's are the raylet's children, not counted). Steadier than wall time on a shared machine: time the
+    host gives to other machines is not in it."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _rss_mb(pid: int) -> float | None:
@@ -168,8 +179,9 @@ def short_against_long(tmp: Path, **options) -> None:
     a = throughput(short, 2, False, tmp, **options)
     b = throughput(long, 1, False, tmp, **options)
     print(f"\nshort against long: 24 sequences x 6 frames on 2 workers {a['wall_s']:.1f} s "
-          f"({a['fps']:.2f} frames/s, load {a['load_before']}); one 144-frame sequence on 1 worker "
-          f"{b['wall_s']:.1f} s ({b['fps']:.2f} frames/s, load {b['load_before']}); ratio {a['wall_s'] / b['wall_s']:.2f}")
+          f"({a['fps']:.2f} frames/s, {a['cpu_s']:.0f} CPU s, load {a['load_before']}); one 144-frame sequence on "
+          f"1 worker {b['wall_s']:.1f} s ({b['fps']:.2f} frames/s, {b['cpu_s']:.0f} CPU s, load {b['load_before']}); "
+          f"ratio {a['wall_s'] / b['wall_s']:.2f} (CPU seconds {a['cpu_s'] / b['cpu_s']:.2f})")
 
 
 def _growth(samples: dict[int, float], after: int = 50) -> tuple[float, float, float]:
@@ -208,14 +220,15 @@ def main() -> None:
             rows[(where, n)] = min(runs, key=lambda r: r["wall_s"])
         if rows:
             print(f"plan: {args.plan}")
-            print("| executor | workers | sequences x frames | wall s | frames/s | parallel efficiency against one "
-                  "worker | against one core (serial) | load before |")
-            print("|---|---|---|---|---|---|---|---|")
+            print("| executor | workers | sequences x frames | wall s | CPU s | frames/s | parallel efficiency against "
+                  "one worker | against one core (serial) | load before |")
+            print("|---|---|---|---|---|---|---|---|---|")
         for (where, n), r in rows.items():
             eff = rows[(where, 1)]["wall_s"] / (2 * r["wall_s"]) if n == 2 else None
             serial = rows[("serial", 1)]["wall_s"] / (2 * r["wall_s"]) if n == 2 else None
             label = "1, pinned to one core" if where == "serial" else n
-            print(f"| {where} | {label} | {r['frames']} frames | {r['wall_s']:.1f} | {r['fps']:.2f} | "
+            cpu = "" if r["cpu_s"] is None else f"{r['cpu_s']:.0f}"
+            print(f"| {where} | {label} | {r['frames']} frames | {r['wall_s']:.1f} | {cpu} | {r['fps']:.2f} | "
                   f"{'' if eff is None else f'{eff:.2f}'} | {'' if serial is None else f'{serial:.2f}'} | "
                   f"{r['load_before']} |")
         if "short-long" in parts:
