@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from scenegen.spec import MeshObject
+from scenegen.worlds.shapes import sum_at_corners
 
 # A face is shaded smooth when every one of its vertex normals is within this angle of the face normal
 # (terrain and rounded shapes); faces at creases (box edges, roof ridges) stay flat.
@@ -17,11 +18,7 @@ def smooth_face_flags(vertices: np.ndarray, faces: np.ndarray, max_angle_deg: fl
         return np.zeros(0, dtype=bool)
     tri = vertices[faces]                                           # (M, 3, 3)
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # area-weighted
-    # Every face's normal summed into its three corners' vertices, corner by corner in face order: what
-    # np.add.at over the three corner columns adds, in the same order (bit-identical), twice as fast.
-    corner_vertices = faces.T.ravel()
-    vert_n = np.stack([np.bincount(corner_vertices, np.tile(face_n[:, c], 3), len(vertices)) for c in range(3)],
-                      axis=1)
+    vert_n = sum_at_corners(face_n, faces, len(vertices))
     face_len = np.linalg.norm(face_n, axis=1)
     vert_len = np.linalg.norm(vert_n, axis=1)
     unit_face = face_n / np.maximum(face_len, 1e-30)[:, None]

@@ -57,13 +57,20 @@ def concat_parts(parts: list[Part]) -> Part:
                 np.concatenate([p.uvs for p in parts]), weights, normals)
 
 
+def sum_at_corners(face_values: np.ndarray, faces: np.ndarray, vertex_count: int) -> np.ndarray:
+    """Each face's (M, 3) value summed into its three corners' vertices -> (vertex_count, 3).
+
+    Corner column by corner column in face order, as ``np.add.at`` over faces[:, 0], [:, 1], [:, 2] adds
+    (the same bits), with bincount, which is twice as fast."""
+    corners = faces.T.ravel()
+    return np.stack([np.bincount(corners, np.tile(face_values[:, c], 3), vertex_count) for c in range(3)], axis=1)
+
+
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Area-weighted unit vertex normals (N, 3); for a faceted mesh (each vertex in one face) the face normals."""
     tri = vertices[faces]
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    n = np.zeros(vertices.shape, dtype=np.float64)
-    for k in range(3):
-        np.add.at(n, faces[:, k], face_n)
+    n = sum_at_corners(face_n, faces, len(vertices))
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return n / np.where(length > 0, length, 1.0)
 
