@@ -9,8 +9,9 @@ time. One worker is not a serial run, though: Cycles renders its frames on every
 tends to 0.5 as a world gets cheaper to start and reaches 0.9 only where starting a world costs four
 times its frames. The textbook efficiency, time on one core / (2 x time with two workers on two), is the
 "serial" row's: one worker whose process and children are pinned to one core (os.sched_setaffinity), the
-work of a serial run; both executors' two-worker rows are set against it. The memory run renders one sequence of ``--memory-frames`` frames at 192x96 in one worker process
-and samples its resident memory as the frames appear. The load average before each run tells whether
+work of a serial run; both executors' two-worker rows are set against it. The memory run renders one
+sequence of ``--memory-frames`` frames at 192x96 in one worker process and samples its resident memory
+as the frames appear. The load average before each run tells whether
 the machine was shared.
 
     .venv/bin/python bench/dataset.py                          # everything (about 25 minutes on 2 cores)

@@ -162,3 +162,5 @@ def test_signal_numbers_pick_the_best_synthetic_row_and_the_best_signal_alone():
     assert out["baselines"] == {"ground_plane": 0.86}
     assert sfm["rows"]["ft"]["synthetic"] is None                               # no synthetic test named
     assert out["tied_with_best_alone"] == []                                    # 0.5-0.6 against 0.9-0.92
+    doc["groups"]["lewis"]["experiments"]["real"] = _agg([0.87, 0.93])          # 0.90 +- 0.042 against 0.91: within
+    assert signal_numbers(doc, table)["tied_with_best_alone"] == ["photometric"]

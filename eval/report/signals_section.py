@@ -138,9 +138,10 @@ def signal_numbers(doc: dict, table: dict) -> dict:
     if alone:
         best = max(alone, key=lambda s: alone[s]["mean"])
         out["best_signal_alone"] = best
-        # Signals whose real-only figure is within the larger spread over seeds of theirs and the best's.
-        out["tied_with_best_alone"] = [s for s in alone if s != best and None not in (alone[s]["std"], alone[best]["std"])
-                                       and alone[best]["mean"] - alone[s]["mean"] <= max(alone[s]["std"], alone[best]["std"])]
+        # Signals the best does not lead beyond the spread (the headline's rule; with one seed, none is judged tied).
+        out["tied_with_best_alone"] = [
+            s for s in alone if s != best and beyond_spread(alone[best]["mean"] - alone[s]["mean"],
+                                                            [alone[s]["std"], alone[best]["std"]])[1] is False]
     return out
 
 
