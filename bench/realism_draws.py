@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -24,29 +23,13 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from eval.realism.classifier import ClassifierSettings  # noqa: E402
 from eval.realism.crops import CropSettings  # noqa: E402
-from eval.realism.inputs import sequence_folders, under_clear_sky  # noqa: E402
+from eval.realism.inputs import sequence_folders, stratified_order, under_clear_sky  # noqa: E402
 from eval.realism.measure import RealismSettings, measure_realism  # noqa: E402
 from scenegen.atomic import atomic_write_json  # noqa: E402
 from scenegen.errors import UserError, run_script  # noqa: E402
 
 REAL = ("../shared/data/real/lewis/images", "../shared/data/real/caliterra/images")
 FIGURES = ("fwd", "classifier_accuracy")
-
-
-def stratified_order(folders: list[Path], seed: int) -> list[Path]:
-    """The pool shuffled within each kind (the name up to the world seed), then dealt kind by kind in turn, so that
-    any run of consecutive folders holds every kind as evenly as possible."""
-    kinds = defaultdict(list)
-    for f in sorted(folders):
-        kinds["-".join(f.name.split("-")[:2])].append(f)
-    rng = np.random.default_rng(seed)
-    queues = [list(rng.permutation(np.array(v, dtype=object))) for _, v in sorted(kinds.items())]
-    order = []
-    while any(queues):
-        for q in queues:
-            if q:
-                order.append(q.pop())
-    return order
 
 
 def draws_of(order: list[Path], worlds: int, draws: int) -> list[list[Path]]:

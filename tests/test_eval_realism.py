@@ -107,6 +107,53 @@ def test_classifier_near_chance_on_identical_and_near_one_on_trivially_different
     assert different["accuracy"] > 0.95
 
 
+def test_views_keep_one_property_of_each_crop_and_remove_the_others():
+    """The views of bench/realism_tells.py: grey keeps luma, structure forgets a crop's brightness, contrast and
+    cast, the colour histogram keeps each crop's colours and loses their places, coarse and fine detail split a
+    crop into what a 2 px blur keeps and what it removes."""
+    from eval.realism.views import VIEWS, coarse, colour_histogram, fine_detail, grey, structure
+
+    rng = np.random.default_rng(5)
+    crops = np.stack([pink_noise_image(rng, 32, 32) for _ in range(6)])
+    for name, view in VIEWS.items():
+        if view is not None:
+            out = view(crops)
+            assert out.shape == crops.shape and out.dtype == np.uint8, name
+    g = grey(crops)
+    assert (g[..., 0] == g[..., 1]).all() and (g[..., 1] == g[..., 2]).all()
+    flat = np.full((1, 8, 8, 3), (200, 100, 50), np.uint8)
+    assert abs(int(grey(flat)[0, 0, 0, 0]) - round(0.2126 * 200 + 0.7152 * 100 + 0.0722 * 50)) <= 1
+    # a darker, flatter, warmer copy of each crop has the same structure
+    dull = np.clip(crops * np.array([0.5, 0.4, 0.3]) + np.array([40, 30, 10]), 0, 255).astype(np.uint8)
+    assert np.abs(structure(dull).astype(int) - structure(crops).astype(int)).mean() < 2.0
+    assert np.abs(dull.astype(int) - crops.astype(int)).mean() > 20.0
+    # each crop keeps exactly its own colours, in other places, the same way every time
+    shuffled = colour_histogram(crops)
+    for a, b in zip(crops, shuffled):
+        assert sorted(map(tuple, a.reshape(-1, 3))) == sorted(map(tuple, b.reshape(-1, 3)))
+    assert (shuffled != crops).any(axis=-1).mean() > 0.9
+    assert (colour_histogram(crops) == shuffled).all()
+    # a 1-pixel checkerboard is all fine detail; a constant crop has none
+    checker = (np.indices((32, 32)).sum(axis=0) % 2 * 100 + 78).astype(np.uint8)
+    checker = np.repeat(checker[None, ..., None], 3, axis=-1)
+    assert np.abs(coarse(checker).astype(int) - 128).max() <= 2
+    assert np.abs(fine_detail(checker).astype(int) - 128).min() >= 45
+    constant = np.full((1, 16, 16, 3), 90, np.uint8)
+    assert (coarse(constant) == 90).all() and (fine_detail(constant) == 128).all()
+
+
+def test_detail_by_band_finds_the_busy_rows():
+    from eval.realism.views import detail_by_band
+
+    image = np.full((64, 48, 3), 120, np.uint8)
+    image[48:] = (np.indices((16, 48)).sum(axis=0) % 2 * 80 + 80)[..., None]       # a checkerboard in the last band
+    image[:16] = (200, 60, 60)                                                      # a red first band
+    bands = detail_by_band([image, image])
+    assert bands["fine_detail"][3] > 20 and bands["fine_detail"][3] > 10 * max(bands["fine_detail"][:3])
+    assert bands["saturation"][0] == pytest.approx(140) and bands["saturation"][1] == 0
+    assert bands["luma"][1] == pytest.approx(120, abs=1)
+
+
 def test_fwd_is_zero_for_one_set_against_itself_and_grows_with_a_shift():
     rng = np.random.default_rng(1)
     a = np.stack([pink_noise_image(rng, 32, 32) for _ in range(120)])

@@ -7,9 +7,11 @@ angular resolution (pixels per radian) before anything is compared.
 from __future__ import annotations
 
 import json
+from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from PIL import Image
 
 from render.images import list_images
@@ -104,3 +106,19 @@ def sequence_folders(paths: list[str | Path]) -> list[Path]:
     if not out:
         raise UserError(f"no sequence folder (with cameras.json) in {' '.join(map(str, paths))}")
     return out
+
+
+def stratified_order(folders: list[Path], seed: int) -> list[Path]:
+    """The pool shuffled within each kind (the name up to the world seed), then dealt kind by kind in turn, so that
+    any run of consecutive folders holds every kind as evenly as possible."""
+    kinds = defaultdict(list)
+    for f in sorted(folders):
+        kinds["-".join(f.name.split("-")[:2])].append(f)
+    rng = np.random.default_rng(seed)
+    queues = [list(rng.permutation(np.array(v, dtype=object))) for _, v in sorted(kinds.items())]
+    order = []
+    while any(queues):
+        for q in queues:
+            if q:
+                order.append(q.pop())
+    return order

@@ -102,32 +102,53 @@ def draw_seed_crops(p: Prepared, settings: RealismSettings, s: int) -> tuple[np.
 def seed_result(p: Prepared, settings: RealismSettings, s: int) -> dict:
     """FWD and classifier accuracy (each with its floor) of seed s; the statistics too for seed 0."""
     rng, syn, real = draw_seed_crops(p, settings, s)
+    out = fwd_result(rng, syn, real, settings, s)
+    out.update(classifier_result(rng, syn, real, settings, s))
+    return out
+
+
+def _fwd_samples(rng: np.random.Generator, syn: CropSet, real: CropSet, s: int):
+    """Equal numbers of synthetic crops, reference-half crops and other-half crops (the reference alternates)."""
     half_a, half_b = real.in_folds(0, 1), real.in_folds(2, 3)
     n = min(len(half_a), len(half_b), len(syn.crops))
     reference, other = (half_b, half_a) if s % 2 == 0 else (half_a, half_b)
-    syn_n, ref_n, other_n = (_subsample(x, n, rng) for x in (syn.crops, reference, other))
+    return n, *(_subsample(x, n, rng) for x in (syn.crops, reference, other))
+
+
+def fwd_result(rng: np.random.Generator, syn: CropSet, real: CropSet, settings: RealismSettings, s: int) -> dict:
+    """FWD of seed s and its floor (and the statistics for seed 0), drawing its subsamples from rng."""
+    n, syn_n, ref_n, other_n = _fwd_samples(rng, syn, real, s)
     ref_stats = packet_statistics(ref_n, settings.fwd_level)
     out = {"seed": s, "fwd_crops_per_side": n,
            "fwd": fwd_from_statistics(packet_statistics(syn_n, settings.fwd_level), ref_stats),
            "fwd_floor": fwd_from_statistics(packet_statistics(other_n, settings.fwd_level), ref_stats)}
+    if s == 0:
+        out["statistics"] = json_ready(compare(summarise(syn_n), summarise(other_n), summarise(ref_n)))
+    return out
+
+
+def classifier_result(rng: np.random.Generator, syn: CropSet, real: CropSet, settings: RealismSettings, s: int,
+                      view=None) -> dict:
+    """The classifier's accuracy on synthetic against real crops of seed s and its floor (real half A against B),
+    drawing its subsamples from rng. ``view`` (uint8 crops -> uint8 crops of the same shape) transforms every crop
+    of both tests before the classifier sees it (bench/realism_tells.py: which property tells the sets apart)."""
     t = s % 2                                         # which folds train this seed (they swap with the seed)
     syn_train, syn_test = syn.in_folds(t), syn.in_folds(1 - t)
     a_train, a_test, b_train, b_test = real.in_folds(t), real.in_folds(1 - t), real.in_folds(2 + t), real.in_folds(3 - t)
     real_train, real_test = real.in_folds(t, 2 + t), real.in_folds(1 - t, 3 - t)
     n_train = min(len(syn_train), len(real_train), len(a_train), len(b_train))
     n_test = min(len(syn_test), len(real_test), len(a_test), len(b_test))
-    main = two_sample_accuracy(*(_subsample(x, n_train, rng) for x in (syn_train, real_train)),
-                               *(_subsample(x, n_test, rng) for x in (syn_test, real_test)),
-                               seed=settings.seed * 1000 + s, settings=settings.classifier)
-    floor = two_sample_accuracy(*(_subsample(x, n_train, rng) for x in (a_train, b_train)),
-                                *(_subsample(x, n_test, rng) for x in (a_test, b_test)),
-                                seed=settings.seed * 1000 + s, settings=settings.classifier)
-    out.update({"classifier_accuracy": main["accuracy"], "classifier_floor": floor["accuracy"],
-                "classifier_train_loss": main["train_loss_end"], "classifier_floor_train_loss": floor["train_loss_end"],
-                "classifier_train_per_class": n_train, "classifier_test_per_class": n_test})
-    if s == 0:
-        out["statistics"] = json_ready(compare(summarise(syn_n), summarise(other_n), summarise(ref_n)))
-    return out
+    seen = view or (lambda crops: crops)
+
+    def accuracy(train_a, train_b, test_a, test_b) -> dict:
+        sets = zip((train_a, train_b, test_a, test_b), (n_train, n_train, n_test, n_test))
+        return two_sample_accuracy(*(seen(_subsample(x, k, rng)) for x, k in sets),
+                                   seed=settings.seed * 1000 + s, settings=settings.classifier)
+    main = accuracy(syn_train, real_train, syn_test, real_test)
+    floor = accuracy(a_train, b_train, a_test, b_test)
+    return {"classifier_accuracy": main["accuracy"], "classifier_floor": floor["accuracy"],
+            "classifier_train_loss": main["train_loss_end"], "classifier_floor_train_loss": floor["train_loss_end"],
+            "classifier_train_per_class": n_train, "classifier_test_per_class": n_test}
 
 
 def fingerprint(p: Prepared, settings: RealismSettings) -> str:
