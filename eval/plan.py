@@ -41,6 +41,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from eval.dataset_folders import dataset_folder
 from eval.plan_extends import named_experiments, read_plan_toml, with_dependencies
 from eval.report.signals_section import check_signals
 from scenegen.errors import UserError
@@ -326,7 +327,8 @@ def load_plan(path: str | Path, budget: str = "full", only: list[str] | None = N
             raise UserError(f"plan: [datasets.{name}] takes one key, plan = \"<dataset plan>\"")
         if name in sequences:
             raise UserError(f"plan: {name!r} is both a sequence and a dataset; rename one")
-        datasets[name] = DatasetEntry(name, Path(b.datasets.get(name, entry["plan"])), data_dir / budget / name)
+        dataset_plan = Path(b.datasets.get(name, entry["plan"]))
+        datasets[name] = DatasetEntry(name, dataset_plan, dataset_folder(data_dir, budget, name, dataset_plan))
     _require_names("[budget] datasets", list(b.datasets), datasets, "dataset")
     experiments = {}
     for name, entry in raw.get("experiments", {}).items():
