@@ -24,9 +24,10 @@ MIN_SIZE = 16
 _DEFAULT = RenderSettings()
 # (table, key, default) of [flight] and [world] settings added after sequences were rendered without them: left out of
 # the fingerprint at their defaults, so those sequences still resume (a flight that never climbs over rooftops, one
-# that flies level, a clear sky of the calibrated brightness).
+# that flies level, a clear sky of the calibrated brightness, no canopy fill, crowns lit cluster by cluster).
 SETTINGS_ADDED_LATER = (("flight", "climb_to_clear", False), ("flight", "roll_deg", [0.0, 0.0]),
-                        ("world", "clear_sky_strength", [1.0, 1.0]), ("world", "canopy_fill", False))
+                        ("world", "clear_sky_strength", [1.0, 1.0]), ("world", "canopy_fill", False),
+                        ("world", "crown_shading", 0.0))
 
 
 @dataclass

@@ -46,6 +46,7 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
     d["flight"].pop("roll_deg")
     d["world"].pop("clear_sky_strength")     # and world settings
     d["world"].pop("canopy_fill")
+    d["world"].pop("crown_shading")
     assert cfg.fingerprint() == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert RenderConfig(scene="urban", seed=3, vignetting=0.2).fingerprint() != cfg.fingerprint()
     climbing = RenderConfig(scene="urban", seed=3)
@@ -57,6 +58,9 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
     filled = RenderConfig(scene="urban", seed=3)
     filled.world.canopy_fill = True
     assert filled.fingerprint() != cfg.fingerprint()
+    lit_as_one = RenderConfig(scene="urban", seed=3)
+    lit_as_one.world.crown_shading = 1.0
+    assert lit_as_one.fingerprint() != cfg.fingerprint()
 
 
 def test_vignetting_darkens_the_corners_by_the_set_amount():

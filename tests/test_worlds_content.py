@@ -126,6 +126,33 @@ def test_trees_have_trunks_branches_and_gapped_crowns():
     assert len(coarse.faces) < len(big.faces)
 
 
+def test_crown_shading_lights_a_crown_as_one_and_changes_nothing_else():
+    """crown_shading = 1: every leaf cluster's shading normal is its crown's (pointing away from the crown's
+    centre, so the top of a cluster inside the crown's lower half faces down); 0 keeps each cluster's own; the
+    geometry, UVs and weights are the same whichever, and so is every later draw."""
+    xy = np.array([[0.0, 0.0], [30.0, 5.0]])
+    built = {}
+    for share in (0.0, 0.5, 1.0):
+        rng = np.random.default_rng(3)
+        built[share] = build_trees(rng, SPECIES["oak"], xy, np.zeros(2), np.ones(2), 3.0, 1.0, crown_shading=share)
+        built[share] += (rng.random(),)
+    plain, half, crown = built[0.0][0], built[0.5][0], built[1.0][0]
+    for other in (half, crown):
+        assert np.array_equal(other.vertices, plain.vertices) and np.array_equal(other.faces, plain.faces)
+        assert np.array_equal(other.uvs, plain.uvs) and np.array_equal(other.weights, plain.weights)
+    assert built[0.0][2] == built[0.5][2] == built[1.0][2]
+    assert np.allclose(np.linalg.norm(crown.normals, axis=1), 1.0)
+    # away from the crown's centre: the trunk's axis at the crown's mid-height
+    first = crown.vertices[:, 0] < 15.0
+    centre = np.array([0.0, 0.0, np.median(crown.vertices[first, 2])])
+    outward = np.einsum("ij,ij->i", crown.vertices[first] - centre, crown.normals[first])
+    assert (outward > 0).mean() > 0.95
+    assert (np.einsum("ij,ij->i", crown.vertices[first] - centre, plain.normals[first]) > 0).mean() < 0.9
+    # half way lies between the two
+    between = np.einsum("ij,ij->i", half.normals, crown.normals)
+    assert (between > np.einsum("ij,ij->i", plain.normals, crown.normals) - 1e-9).all()
+
+
 def test_species_and_ages_vary_in_a_world():
     spec = world("rural", 0)
     species = {o.name.split("_")[1] for o in spec.objects if o.category == "tree"}

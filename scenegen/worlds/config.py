@@ -50,6 +50,9 @@ class WorldConfig:
     # a lower storey of leaves under every wood's crowns (scenegen.worlds.canopy): the gaps between crowns show lit
     # leaves instead of the dark floor, as woods in leaf do from the air. Draws no random number: a world keeps its land
     canopy_fill: bool = False
+    # share of each leaf cluster's shading normal taken from its whole crown (scenegen.worlds.trees): 0 lights every
+    # cluster as a ball of its own (a crown of bright and dark clumps), 1 lights the crown as one. Draws nothing.
+    crown_shading: float = 0.0
     copses: list[int] = _range(4, 10)                    # small clusters of trees on meadows
     single_trees: list[int] = _range(20, 60)
 
@@ -74,6 +77,8 @@ class WorldConfig:
         if sum(getattr(self, name) for name in LANDSCAPE_PROBABILITIES) > 1.0 + 1e-9:
             raise UserError(f"world settings {' + '.join(LANDSCAPE_PROBABILITIES)} must not exceed 1 "
                             "(arable land takes what is left)")
+        if not 0.0 <= self.crown_shading <= 1.0:
+            raise UserError(f"world setting crown_shading = {self.crown_shading} must be between 0 and 1")
         if self.clear_sky_strength[0] <= 0.0:
             raise UserError(f"world setting clear_sky_strength = {self.clear_sky_strength} must be above 0")
         if self.size_m < 400.0:

@@ -251,7 +251,8 @@ def build_rural(rng: np.random.Generator, cfg: WorldConfig) -> SceneSpec:
     far = np.linalg.norm(tree_xy - np.asarray(poi.xy), axis=1) > LOD_DISTANCE_M
     tree_detail = np.where(far, np.minimum(tree_detail, INTERIOR_DETAIL), tree_detail)
     keep = np.all(np.abs(tree_xy) < half - 4.0, axis=1) & outside(blocked_all, tree_xy)
-    add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep])
+    add_trees(asm, lib, rt, terrain, tree_xy[keep], list(tree_kinds[keep]), tree_age[keep], tree_detail[keep],
+              cfg.crown_shading)
     if cfg.canopy_fill:
         add_canopy_fills(asm, lib, terrain, [pieces[i] for i in sorted(wooded)], tree_xy[keep], tree_kinds[keep],
                       tree_age[keep], blocked_all)

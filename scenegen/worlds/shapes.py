@@ -274,9 +274,14 @@ def blobs(rng: np.random.Generator, centre, radii, tile_m: float, jitter: float 
 
 
 def lumpy_spheres(rng: np.random.Generator, centre, radii, tile_m: float, level: int = 1, roughness: float = 0.25,
-                  flatten: float = 0.6, weights=None) -> Part:
+                  flatten: float = 0.6, weights=None, envelope: tuple[np.ndarray, np.ndarray] | None = None,
+                  envelope_share: float = 0.0) -> Part:
     """Leaf clusters and bushes: icospheres scaled by radii (B, 3), each vertex pushed in or out by up to
-    ``roughness`` of its radius (a clumped, gapped surface), the lower half squashed by ``flatten``."""
+    ``roughness`` of its radius (a clumped, gapped surface), the lower half squashed by ``flatten``.
+
+    Shading normals are those of each cluster's smooth ellipsoid; with ``envelope`` = (centres (B, 3), half-axes
+    (B, 3)) of the ellipsoid each cluster belongs to (a tree's crown), ``envelope_share`` of each normal is that
+    ellipsoid's at the vertex instead: 1 lights a crown's clusters as one rounded crown."""
     v, f = icosphere_template(level)
     centre = np.atleast_2d(np.asarray(centre, dtype=np.float64))
     n = len(centre)
@@ -296,6 +301,12 @@ def lumpy_spheres(rng: np.random.Generator, centre, radii, tile_m: float, level:
     ny = s_ * grad[..., 0] + c * grad[..., 1]
     normals = np.stack([nx, ny, grad[..., 2]], axis=-1)
     normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    if envelope is not None and envelope_share > 0.0:
+        e_centre, e_axes = (np.asarray(a, dtype=np.float64)[:, None, :] for a in envelope)
+        outer = (verts - e_centre) / (e_axes * e_axes)
+        outer /= np.maximum(np.linalg.norm(outer, axis=-1, keepdims=True), 1e-12)
+        normals = (1.0 - envelope_share) * normals + envelope_share * outer
+        normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-12)
     return faceted(verts, f, tile_m, weights=weights, normals=normals)
 
 

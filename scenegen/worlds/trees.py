@@ -73,10 +73,12 @@ def _jagged_cone_template(sides: int, inner: float = 0.62, droop: float = 0.12) 
 
 
 def build_trees(rng: np.random.Generator, species: Species, xy: np.ndarray, ground: np.ndarray, age: np.ndarray,
-                foliage_tile: float, bark_tile: float, detail: float = 1.0) -> tuple[Part, Part]:
+                foliage_tile: float, bark_tile: float, detail: float = 1.0, crown_shading: float = 0.0) -> tuple[Part, Part]:
     """(crowns, trunks and branches) of trees of one species at xy (N, 2) on ground heights (N,), with age
     factors (N,) (1 = full grown). ``detail`` < 1 builds a crown of fewer, larger clusters (level of
-    detail for trees that are seen only from afar or only from above, inside a wood)."""
+    detail for trees that are seen only from afar or only from above, inside a wood). ``crown_shading`` is the
+    share of a leaf cluster's shading normal taken from its crown's envelope (0: each cluster lit as a clump of
+    its own; 1: the crown lit as one); it changes no draw."""
     n = len(xy)
     height = rng.uniform(*species.height_m, n) * age
     radius = 0.5 * height * rng.uniform(*species.crown_width, n)
@@ -95,8 +97,10 @@ def build_trees(rng: np.random.Generator, species: Species, xy: np.ndarray, grou
         cluster_centres, cluster_radii = _cluster_layout(rng, species, centre, radius, crown_h, k)
         z_frac = (cluster_centres[..., 2] - centre[:, None, 2]) / (0.5 * crown_h[:, None])     # -1 bottom .. 1 top
         weights = np.clip(hue[:, None] + 0.2 * z_frac, 0.0, 1.0)
+        envelope = (np.repeat(centre, k, axis=0), np.repeat(np.c_[radius, radius, 0.5 * crown_h], k, axis=0))
         crowns = lumpy_spheres(rng, cluster_centres.reshape(-1, 3), cluster_radii.reshape(-1, 3), foliage_tile,
-                               level=species.cluster_level, roughness=0.3, flatten=0.7, weights=weights.reshape(-1, 1))
+                               level=species.cluster_level, roughness=0.3, flatten=0.7, weights=weights.reshape(-1, 1),
+                               envelope=envelope, envelope_share=crown_shading)
         tops = cluster_centres
     wood = [] if species.form == "bush" else [_trunks(xy, ground, base, crown_h, trunk_r, species, bark_tile)]
     if species.branches and species.form != "bush":

@@ -19,9 +19,11 @@ FOLIAGE_VARIANTS = 3
 
 
 def add_trees(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, terrain: Terrain,
-              xy: np.ndarray, kinds: list[str], age: np.ndarray | None = None, detail: np.ndarray | None = None) -> None:
+              xy: np.ndarray, kinds: list[str], age: np.ndarray | None = None, detail: np.ndarray | None = None,
+              crown_shading: float = 0.0) -> None:
     """Trees at xy (N, 2) of the given species (N names of SPECIES); age (N,) scales each tree (1 = full
-    grown); detail (N,) is each tree's level of detail (1 = full, smaller = fewer leaf clusters)."""
+    grown); detail (N,) is each tree's level of detail (1 = full, smaller = fewer leaf clusters); crown_shading
+    as in scenegen.worlds.trees.build_trees."""
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     if len(xy) == 0:
         return
@@ -41,7 +43,7 @@ def add_trees(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, te
             if len(sel) == 0:
                 continue
             crowns, wood = build_trees(rng, species, xy[sel], ground[sel], age[sel], lib.get(foliage[m]).tile_m,
-                                       lib.get(bark).tile_m, float(level))
+                                       lib.get(bark).tile_m, float(level), crown_shading)
             asm.add("tree", foliage[m], crowns, name=f"trees_{name}_{foliage[m]}")
             asm.add("tree", bark, wood, name=f"trees_{name}_trunks")
 
