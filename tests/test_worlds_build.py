@@ -8,7 +8,7 @@ import pytest
 from scenegen.errors import UserError
 from scenegen.spec import SceneSpec
 from scenegen.worlds import build_world
-from scenegen.worlds.config import WorldConfig
+from scenegen.worlds.config import WorldConfig, recorded_settings
 from tests.worlds_fixtures import world
 
 KINDS = ("rural", "urban")
@@ -52,7 +52,7 @@ def test_every_field_filled(kind):
     assert {o.material for o in spec.objects} <= set(spec.materials)
     assert len({o.name for o in spec.objects}) == len(spec.objects)
     assert spec.flight_paths and all(p.ndim == 2 and p.shape[1] == 2 and len(p) >= 2 for p in spec.flight_paths)
-    assert spec.settings == WorldConfig().__dict__
+    assert spec.settings == recorded_settings(WorldConfig())
     assert spec.triangle_count() <= 1_500_000
     for name, m in spec.materials.items():
         assert not m.blend_with or m.blend_with in spec.materials, name
@@ -147,3 +147,19 @@ def test_footprints_are_varied():
             if o.category == "roof":
                 seen.add(o.material.split("_")[0])
     assert {"flat"} <= seen and seen & {"roof"}          # flat decks and pitched roof tiles / slate
+
+
+def test_settings_added_later_are_recorded_only_off_their_defaults():
+    """A world built before a [world] setting existed keeps its scene hash: the spec records such a setting only
+    when it is not at its default (resumed sequences are checked against the hash)."""
+    import dataclasses
+
+    from scenegen.worlds.config import SETTINGS_ADDED_LATER
+
+    cfg = dataclasses.replace(WorldConfig(), size_m=400.0, rural_grid_m=5.0)
+    plain = build_world("rural", 4, cfg)
+    assert not set(SETTINGS_ADDED_LATER) & set(plain.settings)
+    lit = build_world("rural", 4, dataclasses.replace(cfg, crown_shading=1.0))
+    assert lit.settings["crown_shading"] == 1.0 and lit.content_hash() != plain.content_hash()
+    again = build_world("rural", 4, dataclasses.replace(cfg, crown_shading=0.0))
+    assert again.content_hash() == plain.content_hash()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 
 from scenegen.errors import UserError
 
@@ -14,6 +14,18 @@ LANDSCAPE_PROBABILITIES = ("pasture_probability", "woodland_probability", "parkl
 
 def _range(low, high):
     return field(default_factory=lambda: [low, high])
+
+
+# [world] settings added after worlds were rendered without them, and their defaults: a world's spec (and so its
+# content hash, the scene hash that a resumed sequence is checked against) records them only when they differ from
+# the default, so that every world built before they existed keeps its hash.
+SETTINGS_ADDED_LATER = {"crown_shading": 0.0}
+
+
+def recorded_settings(cfg: "WorldConfig") -> dict:
+    """cfg as a world's spec records it (SETTINGS_ADDED_LATER left out at their defaults)."""
+    return {k: v for k, v in asdict(cfg).items()
+            if not (k in SETTINGS_ADDED_LATER and v == SETTINGS_ADDED_LATER[k])}
 
 
 @dataclass

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from scenegen.spec import SceneSpec, Sky, Sun, Weather
 from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.config import WorldConfig
+from scenegen.worlds.config import WorldConfig, recorded_settings
 from scenegen.worlds.heights import height_grid
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.terrain import Terrain
@@ -30,4 +28,4 @@ def finish_world(kind: str, asm: Assembler, lib: MaterialLibrary, terrain: Terra
     return SceneSpec(kind=kind, seed=0, extent=extent, poi=poi, objects=objects, materials=materials,
                      sun=sun, sky=sky, weather=weather, heights=heights,
                      flight_paths=[np.asarray(p, dtype=np.float64) for p in flight_paths],
-                     settings=dataclasses.asdict(cfg), poi_kind=poi_kind)
+                     settings=recorded_settings(cfg), poi_kind=poi_kind)
