@@ -15,7 +15,7 @@ from scenegen.errors import UserError
 from scenegen.trajectories import TRAJECTORY_KINDS
 from scenegen.trajectories.config import FlightConfig
 from scenegen.trajectories.presets import apply_flight_preset
-from scenegen.worlds.config import WorldConfig
+from scenegen.worlds.config import SETTINGS_ADDED_LATER as WORLD_SETTINGS_ADDED_LATER, WorldConfig
 
 SCENE_KINDS = ("rural", "urban")
 ENGINES = ("cycles", "mitsuba")
@@ -24,10 +24,11 @@ MIN_SIZE = 16
 _DEFAULT = RenderSettings()
 # (table, key, default) of [flight] and [world] settings added after sequences were rendered without them: left out of
 # the fingerprint at their defaults, so those sequences still resume (a flight that never climbs over rooftops, one
-# that flies level, a clear sky of the calibrated brightness, no canopy fill, crowns lit cluster by cluster).
+# that flies level, a clear sky of the calibrated brightness, no canopy fill), and every [world] setting that a
+# world's spec also leaves out at its default (scenegen.worlds.config: crowns lit cluster by cluster).
 SETTINGS_ADDED_LATER = (("flight", "climb_to_clear", False), ("flight", "roll_deg", [0.0, 0.0]),
                         ("world", "clear_sky_strength", [1.0, 1.0]), ("world", "canopy_fill", False),
-                        ("world", "crown_shading", 0.0))
+                        *(("world", key, default) for key, default in WORLD_SETTINGS_ADDED_LATER.items()))
 
 
 @dataclass

@@ -18,7 +18,8 @@ def _range(low, high):
 
 # [world] settings added after worlds were rendered without them, and their defaults: a world's spec (and so its
 # content hash, the scene hash that a resumed sequence is checked against) records them only when they differ from
-# the default, so that every world built before they existed keeps its hash.
+# the default, so that every world built before they existed keeps its hash (render/config.py leaves them out of
+# a sequence's fingerprint likewise).
 SETTINGS_ADDED_LATER = {"crown_shading": 0.0}
 
 

@@ -97,7 +97,8 @@ def build_trees(rng: np.random.Generator, species: Species, xy: np.ndarray, grou
         cluster_centres, cluster_radii = _cluster_layout(rng, species, centre, radius, crown_h, k)
         z_frac = (cluster_centres[..., 2] - centre[:, None, 2]) / (0.5 * crown_h[:, None])     # -1 bottom .. 1 top
         weights = np.clip(hue[:, None] + 0.2 * z_frac, 0.0, 1.0)
-        envelope = (np.repeat(centre, k, axis=0), np.repeat(np.c_[radius, radius, 0.5 * crown_h], k, axis=0))
+        envelope = ((np.repeat(centre, k, axis=0), np.repeat(np.c_[radius, radius, 0.5 * crown_h], k, axis=0))
+                    if crown_shading > 0.0 else None)
         crowns = lumpy_spheres(rng, cluster_centres.reshape(-1, 3), cluster_radii.reshape(-1, 3), foliage_tile,
                                level=species.cluster_level, roughness=0.3, flatten=0.7, weights=weights.reshape(-1, 1),
                                envelope=envelope, envelope_share=crown_shading)
