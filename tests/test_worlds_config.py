@@ -27,6 +27,7 @@ def test_defaults_are_sane():
     ({"height_cell_m": 3.0}, "(0, 2]"),
     ({"sun_elevation_deg": [10, 95]}, "within [0, 90]"),
     ({"clear_sky_strength": [0.0, 1.0]}, "above 0"),
+    ({"crown_shading": 1.5}, "between 0 and 1"),
 ])
 def test_bad_settings_are_user_errors(values, fragment):
     with pytest.raises(UserError, match=fragment.replace("[", r"\[").replace("(", r"\(").replace("]", r"\]")):
