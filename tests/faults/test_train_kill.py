@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -22,7 +24,7 @@ from train.checkpoint import load_checkpoint  # noqa: E402
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 
-STEPS, EVERY = 10, 2      # kills land within two checkpoints of the line they follow: last.pt at most 8 of the 10
+STEPS, EVERY = 10, 2      # the first kill leaves last.pt at most at step 6, the second (resumed) at most at 8
 
 
 def _argv(seq: Path, out: Path, *extra: str) -> list[str]:
@@ -47,23 +49,38 @@ def sequence(tmp_path_factory):
     return write_raycast_sequence(tmp_path_factory.mktemp("train-kill") / "seq", seed=3, frames=10, width=96, height=64)
 
 
-def _kill_after_a_checkpoint(argv: list[str], rng: np.random.Generator, cwd: Path) -> int:
+def _validation_step(line: str) -> int | None:
+    return int(line.split()[3].rstrip(":")) if line.startswith("validation at step") else None
+
+
+def _kill_after_a_checkpoint(argv: list[str], rng: np.random.Generator, cwd: Path, latest: int) -> int:
     """Run argv, SIGKILL it a random moment after its first "validation at step" line (last.pt is written just
     before that line), i.e. inside a later training step or checkpoint write. The moment is a random share of the
     run's own checkpoint cycle (from its first step line to that validation line: EVERY steps, a validation and a
     write; a process's first validation is its slowest), so the kill lands within about one cycle on a fast machine
-    as on a slow one: never past the second checkpoint after that line. Returns the exit status."""
+    as on a slow one. That share can outlast the later, faster cycles, so the kill comes at the latest with the
+    validation line of step `latest`: never after the run has saved its last step. The lines are read on a thread
+    while this one waits for the moment. Returns the exit status."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env(), cwd=cwd)
+    lines: queue.Queue = queue.Queue()
+    reader = threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout] + [lines.put(None)])
+    reader.start()
     first_step = None
-    for line in proc.stdout:
+    while (line := lines.get()) is not None:
         if first_step is None and line.startswith("epoch"):
             first_step = time.perf_counter()
-        if line.startswith("validation at step"):
+        if _validation_step(line) is not None:
             break
     cycle = time.perf_counter() - (first_step or time.perf_counter())
-    time.sleep(rng.uniform(0.0, 1.0) * cycle)
+    deadline = time.perf_counter() + rng.uniform(0.0, 1.0) * cycle
+    while line is not None and (_validation_step(line) or 0) < latest and time.perf_counter() < deadline:
+        try:
+            line = lines.get(timeout=deadline - time.perf_counter())
+        except (queue.Empty, ValueError):      # ValueError: the deadline passed between the check and the call
+            break
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    reader.join()
     proc.stdout.close()
     return proc.returncode
 
@@ -81,9 +98,11 @@ def test_killed_training_resumes_exactly(sequence, tmp_path):
     straight, killed = tmp_path / "straight", tmp_path / "killed"
     subprocess.run(_argv(sequence, straight), check=True, capture_output=True, env=_env(), cwd=tmp_path)
     rng = np.random.default_rng(7)
-    first = _assert_whole_after_kill(_kill_after_a_checkpoint(_argv(sequence, killed), rng, tmp_path), killed)
-    second = _assert_whole_after_kill(_kill_after_a_checkpoint(_argv(sequence, killed, "--resume"), rng, tmp_path),
-                                      killed)
+    # The first kill leaves a checkpoint cycle after it for the second to fall into before the run's last one.
+    first_code = _kill_after_a_checkpoint(_argv(sequence, killed), rng, tmp_path, latest=STEPS - 2 * EVERY)
+    first = _assert_whole_after_kill(first_code, killed)
+    second_code = _kill_after_a_checkpoint(_argv(sequence, killed, "--resume"), rng, tmp_path, latest=STEPS - EVERY)
+    second = _assert_whole_after_kill(second_code, killed)
     print(f"killed twice, last.pt at steps {first} and {second}")
     subprocess.run(_argv(sequence, killed, "--resume"), check=True, capture_output=True, env=_env(), cwd=tmp_path)
     assert _records(killed, "train") == _records(straight, "train")       # the loss curve, step by step
