@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import re
 from dataclasses import dataclass, field, fields
 
@@ -31,6 +32,17 @@ SETTINGS_ADDED_LATER = (("flight", "climb_to_clear", False), ("flight", "roll_de
                         *(("world", key, default) for key, default in WORLD_SETTINGS_ADDED_LATER.items()))
 
 
+
+def texture_size_for(width: int, height: int) -> int:
+    """The side of the baked textures for frames of width x height (``texture_size = 0``, the default): the smallest
+    power of two of at least two thirds of the frame's longer side, from 64 up to the engines' own default (256, which
+    frames of 384 px and more keep). Smaller frames cannot show a larger texture's detail: measured at 192x96, 8 samples
+    (bench/render.py --set texture_size=N, BENCHMARKS.md "Textures at the frame's scale"), 128 px textures render within
+    0.4 dB of 256 px ones against the 512-sample reference on every scene and flight kind, while 64 px costs urban
+    facades 1-2 dB; a world's bake and Blender scene take 0.6-1.0 s less."""
+    side = max(width, height) * 2.0 / 3.0
+    return int(min(_DEFAULT.texture_size, max(64, 2 ** math.ceil(math.log2(side)))))
+
 @dataclass
 class RenderConfig(CameraOptions):       # the camera preset and real-camera effects: render/camera_options.py
     scene: str = "rural"
@@ -50,7 +62,7 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
     sensor_mm: float | None = None      # sensor width in mm
     denoise: bool = _DEFAULT.denoise
     max_bounces: int = _DEFAULT.max_bounces
-    texture_size: int = _DEFAULT.texture_size
+    texture_size: int = 0              # pixels per side of each baked texture; 0: from the frame size
     device: str = _DEFAULT.device
     exposure: float = 1.0
     flight_preset: str = "default"      # flight envelope: scenegen/trajectories/presets.py
@@ -90,7 +102,8 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
             raise UserError(f"--focal-mm {self.focal_mm} and --sensor-mm {self.sensor_mm} must both be positive "
                             f"lengths in millimetres (e.g. --focal-mm 4.5 --sensor-mm 6.17)")
         for flag, ok, rule in (("--seed", self.seed >= 0, "0 or more"), ("--exposure", 0 < self.exposure < 1e6,
-                               "a positive multiplier"), ("--texture-size", self.texture_size >= 1, "at least 1"),
+                               "a positive multiplier"), ("--texture-size", self.texture_size >= 0,
+                               "0 (from the frame size) or a side in pixels"),
                                ("--max-bounces", self.max_bounces >= 0, "0 or more")):
             if not ok:
                 raise UserError(f"{flag} must be {rule}, got {getattr(self, flag[2:].replace('-', '_'))}")
@@ -109,7 +122,7 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
 
     def settings(self) -> RenderSettings:
         return RenderSettings(samples=self.samples, max_bounces=self.max_bounces, denoise=self.denoise,
-                              texture_size=self.texture_size, device=self.device)
+                              texture_size=self.texture_size or texture_size_for(*self.size()), device=self.device)
 
     def default_out(self) -> str:
         return f"out/{self.scene}-{self.trajectory}-{self.seed}"
@@ -119,6 +132,7 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
         from scenegen.config import to_json
 
         d = to_json(self)
+        d["texture_size"] = self.settings().texture_size      # the side rendered, as sequences before the default 0 recorded
         d.pop("out", None)
         d.pop("export_mesh", None)
         d.pop("overwrite", None)

@@ -40,6 +40,7 @@ def test_effects_left_off_keep_the_fingerprint_of_earlier_renders():
 
     cfg = RenderConfig(scene="urban", seed=3)
     d = to_json(cfg)
+    d["texture_size"] = 256                 # texture_size 0 (from the frame size) is at 384x224 the side renders had
     for key in ("out", "export_mesh", "overwrite", *(f.name for f in fields(CameraOptions))):
         d.pop(key)
     d["flight"].pop("climb_to_clear")       # flight options added later, left off in the same way

@@ -57,6 +57,7 @@ def test_folder_contract(sequences):
                 "project_version", "config"):
         assert key in meta
     assert meta["engine"]["name"] == "cycles" and meta["trajectory"]["shutter"] > 0
+    assert meta["render_settings"]["texture_size"] == 64       # texture_size 0: from the frame size (64x40)
     cams = json.loads((folder / "cameras.json").read_text())
     assert cams["depth"]["kind"] == "planar_z" and cams["depth"]["max_depth"] == 100.0
     tf = json.loads((folder / "transforms.json").read_text())

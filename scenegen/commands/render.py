@@ -20,7 +20,8 @@ _HELP_TEXTS = {
     "overwrite": "start over in an --out that holds a sequence of other settings (its files are removed)",
     "hfov_deg": "horizontal field of view", "focal_mm": "focal length (with --sensor-mm)",
     "sensor_mm": "sensor width in mm", "denoise": "OpenImageDenoise", "max_bounces": "light bounces",
-    "texture_size": "pixels per side of each procedural texture", "device": "auto, cpu or gpu",
+    "texture_size": "pixels per side of each procedural texture (0: from the frame size, at most 256)",
+    "device": "auto, cpu or gpu",
     "exposure": "display exposure multiplier",
     "camera": "camera preset: pinhole (of --hfov-deg or --focal-mm) or phantom3 (DJI Phantom 3 Pro: 94 deg diagonal, 4:3)",
     "metering_lightness": "meter every frame to this mean CIE L* (0-99; the lewis photos: 55, caliterra: 32) instead "
