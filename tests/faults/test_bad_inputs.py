@@ -221,7 +221,7 @@ CASES = [
     ("render negative focal", RENDER + ["--focal-mm", "-3", "--sensor-mm", "6"], "--focal-mm"),
     ("render negative seed", RENDER + ["--seed", "-1"], "--seed"),
     ("render zero exposure", RENDER + ["--exposure", "0"], "--exposure"),
-    ("render zero texture size", RENDER + ["--texture-size", "0"], "--texture-size"),
+    ("render negative texture size", RENDER + ["--texture-size", "-1"], "--texture-size"),
     ("render negative bounces", RENDER + ["--max-bounces", "-1"], "--max-bounces"),
     ("render out is a file", ["render", "--out", a_file, "--frames", "2", "--resolution", "32x24"], "is a file"),
     ("render out holds other files", ["render", "--out", folder_with_a_file, "--frames", "2", "--resolution", "32x24"],
