@@ -13,6 +13,7 @@ from render.engine import RenderSettings
 from render.resources import check_render_size
 from scenegen.camera import Intrinsics
 from scenegen.errors import UserError
+from scenegen.textures import MIN_TEXTURE_SIZE
 from scenegen.trajectories import TRAJECTORY_KINDS
 from scenegen.trajectories.config import FlightConfig
 from scenegen.trajectories.presets import apply_flight_preset
@@ -32,16 +33,16 @@ SETTINGS_ADDED_LATER = (("flight", "climb_to_clear", False), ("flight", "roll_de
                         *(("world", key, default) for key, default in WORLD_SETTINGS_ADDED_LATER.items()))
 
 
-
 def texture_size_for(width: int, height: int) -> int:
     """The side of the baked textures for frames of width x height (``texture_size = 0``, the default): the smallest
     power of two of at least two thirds of the frame's longer side, from 64 up to the engines' own default (256, which
     frames of 384 px and more keep). Smaller frames cannot show a larger texture's detail: measured at 192x96, 8 samples
     (bench/render.py --set texture_size=N, BENCHMARKS.md "Textures at the frame's scale"), 128 px textures render within
-    0.4 dB of 256 px ones against the 512-sample reference on every scene and flight kind, while 64 px costs urban
+    0.5 dB of 256 px ones against the 512-sample reference on every scene and flight kind, while 64 px costs urban
     facades 1-2 dB; a world's bake and Blender scene take 0.6-1.0 s less."""
     side = max(width, height) * 2.0 / 3.0
     return int(min(_DEFAULT.texture_size, max(64, 2 ** math.ceil(math.log2(side)))))
+
 
 @dataclass
 class RenderConfig(CameraOptions):       # the camera preset and real-camera effects: render/camera_options.py
@@ -102,8 +103,9 @@ class RenderConfig(CameraOptions):       # the camera preset and real-camera eff
             raise UserError(f"--focal-mm {self.focal_mm} and --sensor-mm {self.sensor_mm} must both be positive "
                             f"lengths in millimetres (e.g. --focal-mm 4.5 --sensor-mm 6.17)")
         for flag, ok, rule in (("--seed", self.seed >= 0, "0 or more"), ("--exposure", 0 < self.exposure < 1e6,
-                               "a positive multiplier"), ("--texture-size", self.texture_size >= 0,
-                               "0 (from the frame size) or a side in pixels"),
+                               "a positive multiplier"), ("--texture-size",
+                               self.texture_size == 0 or self.texture_size >= MIN_TEXTURE_SIZE,
+                               f"0 (from the frame size) or a side of at least {MIN_TEXTURE_SIZE} pixels"),
                                ("--max-bounces", self.max_bounces >= 0, "0 or more")):
             if not ok:
                 raise UserError(f"{flag} must be {rule}, got {getattr(self, flag[2:].replace('-', '_'))}")

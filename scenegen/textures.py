@@ -166,10 +166,13 @@ PATTERNS = {"solid": _solid, "noise": _noise, "stripes": _stripes, "bricks": _br
 assert set(PATTERNS) == set(MATERIAL_PATTERNS), "every pattern of scenegen.spec needs a baker"
 
 
+MIN_TEXTURE_SIZE = 8       # pixels per side: the coarsest lattices of the patterns need this many
+
+
 def bake_texture(material: Material, size: int = 256) -> np.ndarray:
     """The material's texture tile: (size, size, 3) float32 linear RGB in [0, 1] (see module docstring)."""
-    if size < 8:
-        raise ValueError(f"texture size {size} is too small; use 8 pixels or more")
+    if size < MIN_TEXTURE_SIZE:
+        raise ValueError(f"texture size {size} is too small; use {MIN_TEXTURE_SIZE} pixels or more")
     rng = np.random.default_rng(int(material.seed))
     u, v = _grid(size)
     base = np.asarray(material.base_color, dtype=np.float64)

@@ -28,6 +28,7 @@ def test_the_fingerprint_records_the_side_rendered():
     assert small.fingerprint() != RenderConfig(resolution="192x96", texture_size=256).fingerprint()
 
 
-def test_a_negative_side_is_one_sentence():
-    with pytest.raises(UserError, match=r"--texture-size must be 0 \(from the frame size\) or a side in pixels"):
-        RenderConfig(texture_size=-1).validate()
+@pytest.mark.parametrize("side", [-1, 4])
+def test_a_negative_or_too_small_side_is_one_sentence(side):
+    with pytest.raises(UserError, match=r"--texture-size must be 0 \(from the frame size\) or a side of at least 8"):
+        RenderConfig(texture_size=side).validate()

@@ -222,6 +222,7 @@ CASES = [
     ("render negative seed", RENDER + ["--seed", "-1"], "--seed"),
     ("render zero exposure", RENDER + ["--exposure", "0"], "--exposure"),
     ("render negative texture size", RENDER + ["--texture-size", "-1"], "--texture-size"),
+    ("render tiny texture size", RENDER + ["--texture-size", "4"], "--texture-size"),
     ("render negative bounces", RENDER + ["--max-bounces", "-1"], "--max-bounces"),
     ("render out is a file", ["render", "--out", a_file, "--frames", "2", "--resolution", "32x24"], "is a file"),
     ("render out holds other files", ["render", "--out", folder_with_a_file, "--frames", "2", "--resolution", "32x24"],

@@ -63,7 +63,13 @@ def _kill_after_a_checkpoint(argv: list[str], rng: np.random.Generator, cwd: Pat
     while this one waits for the moment. Returns the exit status."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env(), cwd=cwd)
     lines: queue.Queue = queue.Queue()
-    reader = threading.Thread(target=lambda: [lines.put(line) for line in proc.stdout] + [lines.put(None)])
+
+    def read_lines():
+        for out_line in proc.stdout:
+            lines.put(out_line)
+        lines.put(None)                        # the run ended
+
+    reader = threading.Thread(target=read_lines)
     reader.start()
     first_step = None
     while (line := lines.get()) is not None:
