@@ -27,7 +27,6 @@ from render.sequence import INCOMPLETE_MARKER, SequenceWriter
 from scenegen import __version__ as project_version
 from scenegen.atomic import folder_lock
 from scenegen.config import to_json
-from scenegen.errors import UserError
 from scenegen.spec import SceneSpec
 from scenegen.trajectories import make_trajectory
 from scenegen.trajectory_types import Trajectory
@@ -146,6 +145,9 @@ def _render_frames(job: PreparedJob, quiet: bool) -> None:
             export_glb(job.spec, out / "scene.glb")
         seconds: list[float] = []
         n = len(traj)
+        if not quiet:   # the start-up (world, textures, engine) is done: say so before the first frame's sync
+            todo = sum(not (job.resume and writer.frame_done(i)) for i in range(n))
+            print(f"[render] {engine.name} ready: rendering {todo} of {n} frames", file=sys.stderr, flush=True)
         for i in range(n):
             record = writer.record_for(i, traj.poses[i], float(traj.timestamps[i]))
             record.extra.update(job.camera.frame_record(float(traj.timestamps[i])))

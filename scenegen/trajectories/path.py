@@ -10,6 +10,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
+from scenegen import same_bits
+
 
 def resample_polyline(points: np.ndarray, step_m: float) -> np.ndarray:
     """Points every step_m metres along a polyline. (K, D) -> (M, D)."""
@@ -90,7 +92,7 @@ def jitter(rng: np.random.Generator, amplitude: float, n_axes: int = 3):
 
 def yaw_of(direction_xy: np.ndarray) -> np.ndarray:
     """Heading (radians, clockwise from +Y) of horizontal directions (..., 2)."""
-    return np.arctan2(direction_xy[..., 0], direction_xy[..., 1])
+    return same_bits.arctan2(direction_xy[..., 0], direction_xy[..., 1])
 
 
 def unwrap_smooth(angles: np.ndarray, sigma: float) -> np.ndarray:

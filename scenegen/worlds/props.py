@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from scenegen import same_bits
 from scenegen.worlds.shapes import Part, beams, boxes, concat_parts, grid_surface, polyline_frames, prisms, tubes
 from scenegen.worlds.terrain import Terrain
 
@@ -207,7 +208,7 @@ def street_lights(terrain: Terrain, xy: np.ndarray, arm_dir: np.ndarray, height:
     top = np.c_[xy, g + height - 0.15]
     end = np.c_[xy + 1.8 * arm_dir, g + height - 0.15]
     arm = beams(top, end, 0.1, 0.12, tile_m)
-    yaw = np.arctan2(arm_dir[:, 1], arm_dir[:, 0])
+    yaw = same_bits.arctan2(arm_dir[:, 1], arm_dir[:, 0])
     lamp = boxes(np.c_[xy + 1.9 * arm_dir, g + height - 0.35], np.tile([0.7, 0.32, 0.22], (n, 1)), yaw, tile_m)
     return concat_parts([pole, arm, lamp])
 

@@ -11,6 +11,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 
+from scenegen import same_bits
 from scenegen.spec import SceneSpec
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.buildings import flat_surface
@@ -363,7 +364,7 @@ def _road_cars(asm: Assembler, lib: MaterialLibrary, rng: np.random.Generator, t
     side = np.where(rng.random(n) < 0.5, -1.0, 1.0)
     left = np.stack([-d[:, 1], d[:, 0]], 1)
     xy = p - side[:, None] * 1.5 * left
-    yaw = np.arctan2(d[:, 1], d[:, 0]) + np.where(side > 0, 0.0, np.pi)
+    yaw = same_bits.arctan2(d[:, 1], d[:, 0]) + np.where(side > 0, 0.0, np.pi)
     paints = lib.car_paints()
     colour = rng.integers(0, len(paints), n)
     glass = lib.pick("car_glass", rng, 1)

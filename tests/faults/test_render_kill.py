@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -87,27 +89,46 @@ def _assert_nothing_corrupt(seq: Path) -> int:
 
 
 def _killed_run(root: Path, seq: Path, rng: np.random.Generator, remaining: int) -> tuple[int, list[str]]:
-    """Start a render and SIGKILL it: during start-up (at a random time), or a random delay after a random
-    frame of this run. Returns (the exit status, the progress lines it printed)."""
+    """Start a render and SIGKILL it: during start-up (at a random time, but at the latest when it says its
+    engine is ready, i.e. before it renders anything: a fast start-up can be over within the random time, and
+    with one or two frames left the run would finish), or a random delay after a random frame of this run. The
+    stderr lines are read on a thread while this one waits. Returns (the exit status, the progress lines)."""
     proc = subprocess.Popen(_argv(root, seq), stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
                             env=_env(), cwd=root)
-    lines = []
+    lines: queue.Queue = queue.Queue()
+
+    def read_lines():
+        for err_line in proc.stderr:
+            lines.put(err_line)
+        lines.put(None)                        # the run ended
+
+    reader = threading.Thread(target=read_lines)
+    reader.start()
+    progress = []
     if remaining <= 2 or rng.random() < 0.25:
-        time.sleep(rng.uniform(0.3, 2.5))
+        deadline = time.perf_counter() + rng.uniform(0.3, 2.5)
+        while (wait := deadline - time.perf_counter()) > 0:
+            try:
+                line = lines.get(timeout=wait)
+            except queue.Empty:
+                break
+            if line is None or line.startswith("[render] cycles ready"):
+                break
     else:
         # kill after this many frames of this run; the delay below may let one more finish, and at least one
         # must stay missing for the final run to resume
         after = int(rng.integers(1, remaining - 1))
-        for line in proc.stderr:
+        while (line := lines.get()) is not None:
             if line.startswith("[render] frame"):
-                lines.append(line)
-                if len(lines) == after:
+                progress.append(line)
+                if len(progress) == after:
                     break
         time.sleep(rng.uniform(0.0, 0.06))             # a frame takes ~0.05 s here: land anywhere inside one
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    reader.join()
     proc.stderr.close()
-    return proc.returncode, lines
+    return proc.returncode, progress
 
 
 def test_killed_render_resumes_to_identical_files(reference):
