@@ -8,8 +8,9 @@ import pytest
 
 from scenegen.worlds.heights import CellRaiser, rasterize_max, subdivide
 from scenegen.worlds.props import draped_strip, straight_strips
-from scenegen.worlds.shapes import (box_template, cone_template, cross3, face_normals, icosahedron_template,
-                                   prism_template, row_lengths)
+from scenegen.worlds.assembly import Assembler
+from scenegen.worlds.shapes import (STORED_TYPES, Part, box_template, concat_parts, cone_template, cross3, face_normals,
+                                   faceted, icosahedron_template, prism_template, row_lengths)
 from scenegen.worlds.terrain import Terrain, make_terrain
 from tests.worlds_fixtures import face_areas, ground_objects, uv_areas, world
 
@@ -222,3 +223,24 @@ def test_flight_paths_follow_roads_and_streets():
     half = urban.extent[2]
     assert all(np.isclose(np.abs(fp).max(), half) for fp in urban.flight_paths)
     assert len(urban.flight_paths) >= 4
+
+
+def test_parts_merged_in_the_stored_types_are_the_merged_float64_parts_converted():
+    """concat_parts(stored=True) skips the full-size float64 copies, not a bit of the result; the Assembler
+    merges with it and hands its parts over."""
+    rng = np.random.default_rng(4)
+    plain = faceted(rng.normal(size=(3, 12, 3)), icosahedron_template()[1][:6], 2.0)
+    normals = Part(plain.vertices, plain.faces, plain.uvs, normals=np.tile([0.0, 0.6, 0.8], (len(plain.vertices), 1)))
+    parts = [plain, normals.with_weights(rng.uniform(size=len(plain.vertices))), plain]
+    wide, stored = concat_parts(parts), concat_parts(parts, stored=True)
+    assert wide.faces.dtype == np.int64 and stored.faces.dtype == np.int32
+    for name, kind in STORED_TYPES.items():
+        assert getattr(stored, name).dtype == kind
+        assert np.array_equal(getattr(stored, name), getattr(wide, name).astype(kind))
+    assert np.array_equal(stored.vertices, wide.vertices) and stored.faces.max() == len(wide.vertices) - 1
+    asm = Assembler()
+    for part in parts:
+        asm.add("trees", "leaves", part)
+    (merged,) = asm.objects()
+    assert merged.faces.tobytes() == stored.faces.tobytes() and merged.normals.tobytes() == stored.normals.tobytes()
+    assert asm.objects() == []

@@ -27,9 +27,14 @@ class Assembler:
         group[2].append(part)
 
     def objects(self) -> list[MeshObject]:
+        """One MeshObject per key, in the order the keys were first added. The assembler hands its parts over
+        and is empty afterwards: each group's parts are let go once merged, so that a large world's parts do
+        not stay in memory beside their merged copies."""
         out = []
-        for key, (category, material, parts) in self._groups.items():
-            part = concat_parts(parts)
+        groups, self._groups = self._groups, {}
+        for key, (category, material, parts) in groups.items():
+            part = concat_parts(parts, stored=True)
+            parts.clear()
             if not np.all(np.isfinite(part.vertices)) or not np.all(np.isfinite(part.uvs)):
                 raise ValueError(f"object {key!r} has non-finite coordinates")
             out.append(MeshObject(key, category, material, part.vertices, part.faces, part.uvs, part.weights,

@@ -39,22 +39,37 @@ class Part:
         return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0), self.normals)
 
 
-def concat_parts(parts: list[Part]) -> Part:
+# The types a SceneSpec's meshes are stored in (scenegen.spec.MeshObject): uvs, weights, normals, faces.
+STORED_TYPES = {"uvs": np.float32, "weights": np.float32, "normals": np.float32, "faces": np.int32}
+
+
+def concat_parts(parts: list[Part], stored: bool = False) -> Part:
     """All parts as one, face indices shifted; weights (0 for parts without) and shading normals (a part's
-    own vertex normals where it has none) kept if any part has them."""
+    own vertex normals where it has none) kept if any part has them. ``stored``: uvs, weights, normals and
+    faces come out in the narrower types a SceneSpec stores (STORED_TYPES), rounded as a later conversion
+    would round them but without the full-size float64 copies in between (a 1,200 m forest's meshes are
+    20 M vertices: the copies and their fresh pages cost seconds)."""
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         return Part.empty()
-    offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+    types = STORED_TYPES if stored else {}
+
+    def joined(arrays, name):
+        return np.concatenate(arrays, dtype=types.get(name), casting="same_kind")
+
     weights = normals = None
     if any(p.weights is not None for p in parts):
-        weights = np.concatenate([p.weights if p.weights is not None else np.zeros(len(p.vertices)) for p in parts])
+        weights = joined([p.weights if p.weights is not None else np.zeros(len(p.vertices)) for p in parts], "weights")
     if any(p.normals is not None for p in parts):
-        normals = np.concatenate([p.normals if p.normals is not None else vertex_normals(p.vertices, p.faces)
-                                  for p in parts])
-    return Part(np.concatenate([p.vertices for p in parts]),
-                np.concatenate([p.faces + o for p, o in zip(parts, offsets)]),
-                np.concatenate([p.uvs for p in parts]), weights, normals)
+        normals = joined([p.normals if p.normals is not None else vertex_normals(p.vertices, p.faces)
+                          for p in parts], "normals")
+    faces = np.empty((sum(len(p.faces) for p in parts), 3), dtype=types.get("faces", np.int64))
+    row = offset = 0
+    for p in parts:                           # shifted in place: no shifted copy of each part's faces
+        np.add(p.faces, offset, out=faces[row:row + len(p.faces)], casting="same_kind")
+        row, offset = row + len(p.faces), offset + len(p.vertices)
+    return Part(np.concatenate([p.vertices for p in parts]), faces, joined([p.uvs for p in parts], "uvs"),
+                weights, normals)
 
 
 def sum_at_corners(face_values: np.ndarray, faces: np.ndarray, vertex_count: int) -> np.ndarray:
