@@ -128,11 +128,13 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     corner_weights = None
     if weights is not None:
         w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, vertices.shape[1]))
-        corner_weights = w[:, faces].reshape(-1, 3)
+        corner_weights = np.take(w, faces, axis=1).reshape(-1, 3)
     corner_normals = None
     if normals is not None:
-        corner_normals = np.broadcast_to(np.asarray(normals, dtype=np.float64), vertices.shape)[:, faces].reshape(-1, 3, 3)
-    tri = vertices[:, faces]                                   # (B, F, 3, 3)
+        corner_normals = np.take(np.broadcast_to(np.asarray(normals, dtype=np.float64), vertices.shape), faces,
+                                 axis=1).reshape(-1, 3, 3)
+    # (B, F, 3, 3); np.take lays it out in that order, where vertices[:, faces] would not (its reshape: a copy)
+    tri = np.take(vertices, faces, axis=1)
     origin = np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,))
     origin = np.repeat(origin, len(faces))
     tri = tri.reshape(-1, 3, 3)
@@ -153,10 +155,14 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     t_len = row_lengths(t)
     t = np.where(flat[:, None], np.array([1.0, 0.0, 0.0]), t / np.maximum(t_len, 1e-12)[:, None])
     b = np.where(flat[:, None], np.array([0.0, 1.0, 0.0]), cross3(n, t))
-    shifted = tri - np.stack([np.zeros_like(origin), np.zeros_like(origin), origin], axis=1)[:, None, :]
+    shifted = tri                # x - 0.0 is x to the bit: only a nonzero origin needs the shifted copy
+    if origin.any():
+        shifted = tri.copy()
+        shifted[..., 2] -= origin[:, None]
     u = np.einsum("mkc,mc->mk", shifted, t)
     v = np.einsum("mkc,mc->mk", shifted, b)
-    uvs = np.stack([u, v], axis=-1).reshape(-1, 2) / tile_m
+    uvs = np.stack([u, v], axis=-1).reshape(-1, 2)
+    uvs /= tile_m
     return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights,
                 corner_normals)
 
