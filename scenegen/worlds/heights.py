@@ -7,6 +7,8 @@ the cells of their vertices, dilated by one cell, which covers every cell such a
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.ndimage import maximum_filter
 
@@ -15,15 +17,19 @@ from scenegen.spec import HeightGrid, MeshObject
 CHUNK_TRIANGLES = 1 << 16
 
 
+@functools.lru_cache(maxsize=None)
 def subdivision_lattice(k: int) -> np.ndarray:
-    """Barycentric (b, c) weights of the k*k sub-triangles that tile a triangle: (k*k, 3, 2)."""
+    """Barycentric (b, c) weights of the k*k sub-triangles that tile a triangle: (k*k, 3, 2), read-only (kept
+    for every k asked for: a world asks for a few k thousands of times)."""
     out = []
     for i in range(k):
         for j in range(k - i):
             out.append([(i, j), (i + 1, j), (i, j + 1)])
             if i + j < k - 1:
                 out.append([(i + 1, j), (i + 1, j + 1), (i, j + 1)])
-    return np.asarray(out, dtype=np.float64) / k
+    lattice = np.asarray(out, dtype=np.float64) / k
+    lattice.flags.writeable = False
+    return lattice
 
 
 def subdivide(tri: np.ndarray, k: int) -> np.ndarray:
