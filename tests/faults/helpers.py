@@ -1,9 +1,12 @@
-"""Shared tools of the fault-injection suite: folder checksums, in-process CLI runs, bad-input assertions."""
+"""Shared tools of the fault-injection suite: folder checksums, in-process CLI runs, bad-input assertions, a
+child process's output read on a thread."""
 
 from __future__ import annotations
 
 import hashlib
+import queue
 import sys
+import threading
 from pathlib import Path
 
 from scenegen.cli import main
@@ -41,3 +44,18 @@ def assert_one_clear_sentence(code: int, err: str) -> str:
 
 def python() -> str:
     return sys.executable
+
+
+def lines_on_a_thread(stream) -> tuple[queue.Queue, threading.Thread]:
+    """Read stream (a child process's text output) on a started thread: each line is put on the queue, then None
+    once the stream ends (the process exited), so that a test can wait for a line and a deadline at once."""
+    lines: queue.Queue = queue.Queue()
+
+    def read_lines():
+        for line in stream:
+            lines.put(line)
+        lines.put(None)
+
+    reader = threading.Thread(target=read_lines)
+    reader.start()
+    return lines, reader

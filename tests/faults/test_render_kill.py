@@ -11,7 +11,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -22,7 +21,7 @@ from render.exr import read_depth_exr
 from render.images import read_mask, read_rgb
 from render.sequence import INCOMPLETE_MARKER
 from scenegen.atomic import is_temporary
-from tests.faults.helpers import tree_digest
+from tests.faults.helpers import lines_on_a_thread, tree_digest
 
 pytest.importorskip("bpy")
 
@@ -95,15 +94,7 @@ def _killed_run(root: Path, seq: Path, rng: np.random.Generator, remaining: int)
     stderr lines are read on a thread while this one waits. Returns (the exit status, the progress lines)."""
     proc = subprocess.Popen(_argv(root, seq), stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
                             env=_env(), cwd=root)
-    lines: queue.Queue = queue.Queue()
-
-    def read_lines():
-        for err_line in proc.stderr:
-            lines.put(err_line)
-        lines.put(None)                        # the run ended
-
-    reader = threading.Thread(target=read_lines)
-    reader.start()
+    lines, reader = lines_on_a_thread(proc.stderr)
     progress = []
     if remaining <= 2 or rng.random() < 0.25:
         deadline = time.perf_counter() + rng.uniform(0.3, 2.5)

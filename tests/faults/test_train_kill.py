@@ -10,7 +10,6 @@ import queue
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import pytest
 torch = pytest.importorskip("torch")
 pytest.importorskip("kornia")
 
+from tests.faults.helpers import lines_on_a_thread  # noqa: E402
 from train.checkpoint import load_checkpoint  # noqa: E402
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
@@ -62,15 +62,7 @@ def _kill_after_a_checkpoint(argv: list[str], rng: np.random.Generator, cwd: Pat
     validation line of step `latest`: never after the run has saved its last step. The lines are read on a thread
     while this one waits for the moment. Returns the exit status."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env(), cwd=cwd)
-    lines: queue.Queue = queue.Queue()
-
-    def read_lines():
-        for out_line in proc.stdout:
-            lines.put(out_line)
-        lines.put(None)                        # the run ended
-
-    reader = threading.Thread(target=read_lines)
-    reader.start()
+    lines, reader = lines_on_a_thread(proc.stdout)
     first_step = None
     while (line := lines.get()) is not None:
         if first_step is None and line.startswith("epoch"):
