@@ -145,13 +145,13 @@ def _render_frames(job: PreparedJob, quiet: bool) -> None:
             export_glb(job.spec, out / "scene.glb")
         seconds: list[float] = []
         n = len(traj)
+        done = {i for i in range(n) if writer.frame_done(i)} if job.resume else set()
         if not quiet:   # the start-up (world, textures, engine) is done: say so before the first frame's sync
-            todo = sum(not (job.resume and writer.frame_done(i)) for i in range(n))
-            print(f"[render] {engine.name} ready: rendering {todo} of {n} frames", file=sys.stderr, flush=True)
+            print(f"[render] {engine.name} ready: rendering {n - len(done)} of {n} frames", file=sys.stderr, flush=True)
         for i in range(n):
             record = writer.record_for(i, traj.poses[i], float(traj.timestamps[i]))
             record.extra.update(job.camera.frame_record(float(traj.timestamps[i])))
-            if job.resume and writer.frame_done(i):
+            if i in done:
                 writer.add_existing(record)
                 continue
             t0 = time.perf_counter()

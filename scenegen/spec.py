@@ -73,6 +73,10 @@ class Material:
             raise ValueError(f"material {self.name!r} cannot blend with itself")
 
 
+# The types a MeshObject stores its arrays in (vertices stay float64).
+MESH_STORED_TYPES = {"uvs": np.float32, "weights": np.float32, "normals": np.float32, "faces": np.int32}
+
+
 @dataclass
 class MeshObject:
     """One mesh with one material.
@@ -96,18 +100,18 @@ class MeshObject:
 
     def __post_init__(self):
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
-        self.faces = np.ascontiguousarray(self.faces, dtype=np.int32).reshape(-1, 3)
-        self.uvs = np.ascontiguousarray(self.uvs, dtype=np.float32).reshape(-1, 2)
+        self.faces = np.ascontiguousarray(self.faces, dtype=MESH_STORED_TYPES["faces"]).reshape(-1, 3)
+        self.uvs = np.ascontiguousarray(self.uvs, dtype=MESH_STORED_TYPES["uvs"]).reshape(-1, 2)
         if len(self.uvs) != len(self.vertices):
             raise ValueError(f"mesh {self.name!r}: {len(self.uvs)} UVs for {len(self.vertices)} vertices")
         if self.weights is not None:
-            self.weights = np.ascontiguousarray(self.weights, dtype=np.float32).reshape(-1)
+            self.weights = np.ascontiguousarray(self.weights, dtype=MESH_STORED_TYPES["weights"]).reshape(-1)
             if len(self.weights) != len(self.vertices):
                 raise ValueError(f"mesh {self.name!r}: {len(self.weights)} weights for {len(self.vertices)} vertices")
             if not np.all((self.weights >= 0.0) & (self.weights <= 1.0)):
                 raise ValueError(f"mesh {self.name!r}: blend weights must lie in [0, 1]")
         if self.normals is not None:
-            self.normals = np.ascontiguousarray(self.normals, dtype=np.float32).reshape(-1, 3)
+            self.normals = np.ascontiguousarray(self.normals, dtype=MESH_STORED_TYPES["normals"]).reshape(-1, 3)
             if len(self.normals) != len(self.vertices):
                 raise ValueError(f"mesh {self.name!r}: {len(self.normals)} normals for {len(self.vertices)} vertices")
             lengths = np.sqrt(np.einsum("ij,ij->i", self.normals, self.normals))    # no (N, 3) temporary

@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from scenegen.spec import MESH_STORED_TYPES
+from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.heights import CellRaiser, rasterize_max, subdivide
 from scenegen.worlds.props import draped_strip, straight_strips
-from scenegen.worlds.assembly import Assembler
-from scenegen.worlds.shapes import (STORED_TYPES, Part, box_template, concat_parts, cone_template, cross3, face_normals,
+from scenegen.worlds.shapes import (Part, box_template, concat_parts, cone_template, cross3, face_normals,
                                    faceted, icosahedron_template, prism_template, row_lengths)
 from scenegen.worlds.terrain import Terrain, make_terrain
 from tests.worlds_fixtures import face_areas, ground_objects, uv_areas, world
@@ -234,7 +235,7 @@ def test_parts_merged_in_the_stored_types_are_the_merged_float64_parts_converted
     parts = [plain, normals.with_weights(rng.uniform(size=len(plain.vertices))), plain]
     wide, stored = concat_parts(parts), concat_parts(parts, stored=True)
     assert wide.faces.dtype == np.int64 and stored.faces.dtype == np.int32
-    for name, kind in STORED_TYPES.items():
+    for name, kind in MESH_STORED_TYPES.items():
         assert getattr(stored, name).dtype == kind
         assert np.array_equal(getattr(stored, name), getattr(wide, name).astype(kind))
     assert np.array_equal(stored.vertices, wide.vertices) and stored.faces.max() == len(wide.vertices) - 1

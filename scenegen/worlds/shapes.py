@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scenegen.spec import MESH_STORED_TYPES
+
 UP = np.array([0.0, 0.0, 1.0])
 
 
@@ -39,20 +41,16 @@ class Part:
         return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0), self.normals)
 
 
-# The types a SceneSpec's meshes are stored in (scenegen.spec.MeshObject): uvs, weights, normals, faces.
-STORED_TYPES = {"uvs": np.float32, "weights": np.float32, "normals": np.float32, "faces": np.int32}
-
-
 def concat_parts(parts: list[Part], stored: bool = False) -> Part:
     """All parts as one, face indices shifted; weights (0 for parts without) and shading normals (a part's
     own vertex normals where it has none) kept if any part has them. ``stored``: uvs, weights, normals and
-    faces come out in the narrower types a SceneSpec stores (STORED_TYPES), rounded as a later conversion
-    would round them but without the full-size float64 copies in between (a 1,200 m forest's meshes are
-    20 M vertices: the copies and their fresh pages cost seconds)."""
+    faces come out in the narrower types a SceneSpec stores (scenegen.spec.MESH_STORED_TYPES), rounded as a
+    later conversion would round them but without the full-size float64 copies in between (a 1,200 m
+    forest's meshes are 20 M vertices: the copies and their fresh pages cost seconds)."""
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         return Part.empty()
-    types = STORED_TYPES if stored else {}
+    types = MESH_STORED_TYPES if stored else {}
 
     def joined(arrays, name):
         return np.concatenate(arrays, dtype=types.get(name), casting="same_kind")
