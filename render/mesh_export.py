@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import trimesh
 from PIL import Image
 
@@ -23,6 +22,7 @@ def spec_to_textured_scene(spec: SceneSpec, texture_size: int = 64) -> trimesh.S
     textures = {}
     scene = trimesh.Scene()
     for obj in spec.objects:
+        obj = obj.unshared()         # glTF keeps UVs per vertex
         mat = spec.materials[obj.material]
         if obj.material not in textures:
             rgb = to_uint8(linear_to_srgb(bake_texture(mat, texture_size)))

@@ -83,10 +83,15 @@ class MeshObject:
 
     vertices: (N, 3) float64 world coordinates in metres.
     faces: (M, 3) int32 vertex indices, counter-clockwise seen from outside.
-    uvs: (N, 2) float32 texture coordinates in tiles (vertices are duplicated where UVs are discontinuous).
+    uvs: (N, 2) float32 texture coordinates in tiles (vertices are duplicated where UVs are discontinuous),
+    or with ``uv_faces`` any number of them, indexed per face corner.
     weights: (N,) float32 in [0, 1] or None: per vertex, the share of the material's ``blend_with``
     partner (None = 0 everywhere).
     normals: (N, 3) float32 unit shading normals or None (the engines' own: flat or smoothed by angle).
+    uv_faces: (M, 3) int32 or None: a faceted mesh, whose faces share vertex positions but each has UVs of its
+    own (projected on its plane): uv_faces[i, k] is the UV of face i's corner k. Such a mesh is shaded flat
+    where it has no normals, and ``unshared()`` is the same surface with per-vertex UVs, for engines and
+    formats that keep UVs per vertex. (Leaf clusters: their vertices shared, a world's meshes half the size.)
     """
 
     name: str
@@ -97,13 +102,21 @@ class MeshObject:
     uvs: np.ndarray
     weights: np.ndarray | None = None
     normals: np.ndarray | None = None
+    uv_faces: np.ndarray | None = None
 
     def __post_init__(self):
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
         self.faces = np.ascontiguousarray(self.faces, dtype=MESH_STORED_TYPES["faces"]).reshape(-1, 3)
         self.uvs = np.ascontiguousarray(self.uvs, dtype=MESH_STORED_TYPES["uvs"]).reshape(-1, 2)
-        if len(self.uvs) != len(self.vertices):
-            raise ValueError(f"mesh {self.name!r}: {len(self.uvs)} UVs for {len(self.vertices)} vertices")
+        if self.uv_faces is None:
+            if len(self.uvs) != len(self.vertices):
+                raise ValueError(f"mesh {self.name!r}: {len(self.uvs)} UVs for {len(self.vertices)} vertices")
+        else:
+            self.uv_faces = np.ascontiguousarray(self.uv_faces, dtype=MESH_STORED_TYPES["faces"]).reshape(-1, 3)
+            if len(self.uv_faces) != len(self.faces):
+                raise ValueError(f"mesh {self.name!r}: {len(self.uv_faces)} UV faces for {len(self.faces)} faces")
+            if len(self.uv_faces) and (self.uv_faces.min() < 0 or self.uv_faces.max() >= len(self.uvs)):
+                raise ValueError(f"mesh {self.name!r}: UV face index out of range")
         if self.weights is not None:
             self.weights = np.ascontiguousarray(self.weights, dtype=MESH_STORED_TYPES["weights"]).reshape(-1)
             if len(self.weights) != len(self.vertices):
@@ -119,6 +132,28 @@ class MeshObject:
                 raise ValueError(f"mesh {self.name!r}: shading normals must be unit vectors")
         if len(self.faces) and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
             raise ValueError(f"mesh {self.name!r}: face index out of range")
+
+    def corner_uvs(self) -> np.ndarray:
+        """Each face corner's UV: (M, 3, 2) float32."""
+        return self.uvs[self.faces if self.uv_faces is None else self.uv_faces]
+
+    def unshared(self) -> "MeshObject":
+        """The same mesh with UVs per vertex: itself, or for a faceted mesh (``uv_faces``) every face corner a
+        vertex of its own (positions, weights and normals taken from the shared vertices, UVs from uv_faces),
+        in corner order."""
+        if self.uv_faces is None:
+            return self
+        faces, uvs, (vertices, weights, normals) = unshare_corners(self.faces, self.uv_faces, self.uvs,
+                                                                   (self.vertices, self.weights, self.normals))
+        return MeshObject(self.name, self.category, self.material, vertices, faces, uvs, weights, normals)
+
+
+def unshare_corners(faces: np.ndarray, uv_faces: np.ndarray, uvs: np.ndarray, per_vertex: tuple):
+    """A mesh with UVs per face corner as one with a vertex per corner: (faces (M, 3) int64 = 0 .. 3M - 1 in
+    corner order, uvs (3M, 2), the per-vertex arrays of per_vertex (None stays None) taken at each corner)."""
+    corners = faces.ravel()
+    return (np.arange(len(corners), dtype=np.int64).reshape(-1, 3), uvs[uv_faces.ravel()],
+            tuple(None if a is None else a[corners] for a in per_vertex))
 
 
 @dataclass(frozen=True)
@@ -260,7 +295,8 @@ class SceneSpec:
             "poi_kind": self.poi_kind,
             "materials": {k: _material_to_json(m) for k, m in sorted(self.materials.items())},
             "objects": [{"name": o.name, "category": o.category, "material": o.material,
-                         "weights": o.weights is not None, "normals": o.normals is not None} for o in self.objects],
+                         "weights": o.weights is not None, "normals": o.normals is not None}
+                        | ({"uv_faces": True} if o.uv_faces is not None else {}) for o in self.objects],
             "sun": dataclasses.asdict(self.sun),
             "sky": dataclasses.asdict(self.sky),
             "weather": dataclasses.asdict(self.weather),
@@ -279,6 +315,8 @@ class SceneSpec:
                 arrays[f"obj{i:05d}_weights"] = o.weights
             if o.normals is not None:
                 arrays[f"obj{i:05d}_normals"] = o.normals
+            if o.uv_faces is not None:
+                arrays[f"obj{i:05d}_uvfaces"] = o.uv_faces
         for i, p in enumerate(self.flight_paths):
             arrays[f"path{i:04d}"] = np.asarray(p, dtype=np.float64)
         return arrays
@@ -306,7 +344,7 @@ class SceneSpec:
         objects = [
             MeshObject(o["name"], o["category"], o["material"], arrays[f"obj{i:05d}_vertices"],
                        arrays[f"obj{i:05d}_faces"], arrays[f"obj{i:05d}_uvs"], arrays.get(f"obj{i:05d}_weights"),
-                       arrays.get(f"obj{i:05d}_normals"))
+                       arrays.get(f"obj{i:05d}_normals"), arrays.get(f"obj{i:05d}_uvfaces"))
             for i, o in enumerate(header["objects"])
         ]
         h = header["heights"]

@@ -107,3 +107,34 @@ def test_same_scene_and_pose_render_identically_in_two_engines():
             frames.append(engine.render(pose))
     assert np.array_equal(frames[0].depth_planar, frames[1].depth_planar)
     assert np.array_equal(frames[0].rgb_linear, frames[1].rgb_linear)
+
+
+def test_faceted_meshes_with_shared_vertices_render_as_their_unshared_form():
+    """Leaf clusters keep their vertices shared and their UVs per face corner (scenegen.spec.MeshObject.uv_faces):
+    Cycles must render them exactly as the same facets with a vertex per corner, textured, with shading normals
+    and without (then flat)."""
+    import dataclasses
+
+    from scenegen.spec import MeshObject
+    from scenegen.worlds.shapes import faceted, icosphere_template, lumpy_spheres
+
+    rng = np.random.default_rng(3)
+    rounded = lumpy_spheres(rng, [[-2.5, 0.0, 3.0], [2.5, 1.0, 2.5]], [[2.0, 2.0, 1.6], [1.5, 1.5, 1.5]], 0.7)
+    v, f = icosphere_template(1)
+    flat = faceted(v * 1.8 + [0.0, 4.0, 2.0], f, 0.5, share_vertices=True)
+    assert rounded.uv_faces is not None and flat.uv_faces is not None and flat.normals is None
+    objects = [MeshObject(f"cluster_{i}", "trees", "roof", p.vertices, p.faces, p.uvs, p.weights, p.normals,
+                          p.uv_faces) for i, p in enumerate((rounded, flat))]
+    base = ground()
+    shared = dataclasses.replace(base, objects=base.objects + objects)
+    unshared = dataclasses.replace(base, objects=base.objects + [o.unshared() for o in objects])
+    assert len(unshared.objects[-1].vertices) == 3 * len(objects[-1].faces) > 2 * len(objects[-1].vertices)
+    pose = look_at([0.0, -9.0, 4.0], [0.0, 1.0, 2.5])
+    frames = []
+    for spec in (shared, unshared, base):
+        with CyclesEngine(spec, INTR, QUICK, bake_texture=checker_texture) as engine:
+            frames.append(engine.render(pose))
+    on_clusters = ~np.isclose(frames[0].depth_planar, frames[2].depth_planar)
+    assert on_clusters.mean() > 0.15                    # a fifth of the frame: the three clusters
+    assert np.array_equal(frames[0].depth_planar, frames[1].depth_planar)
+    assert np.array_equal(frames[0].rgb_linear, frames[1].rgb_linear)

@@ -245,3 +245,42 @@ def test_parts_merged_in_the_stored_types_are_the_merged_float64_parts_converted
     (merged,) = asm.objects()
     assert merged.faces.tobytes() == stored.faces.tobytes() and merged.normals.tobytes() == stored.normals.tobytes()
     assert asm.objects() == []
+
+
+def test_facets_with_shared_vertices_are_the_faceted_mesh_to_the_bit():
+    """faceted(share_vertices=True) keeps the template's vertices shared and gives UVs per face corner; unshared,
+    it is exactly what faceted() makes (degenerate faces dropped alike), and merging keeps the corner UVs where every
+    part has them and unshares where parts mix."""
+    from scenegen.worlds.shapes import icosphere_template
+
+    rng = np.random.default_rng(8)
+    v, f = icosphere_template(1)
+    vertices = v[None] * rng.uniform(0.5, 2.0, (4, 1, 3)) + rng.normal(0.0, 10.0, (4, 1, 3))
+    vertices[0, f[0, 1]] = vertices[0, f[0, 0]]               # two faces of instance 0 collapse: dropped
+    normals = v[None] * np.ones((4, 1, 1))
+    args = dict(v_origin=rng.uniform(0.0, 3.0, 4), weights=rng.uniform(-0.2, 1.2, (4, 1)), normals=normals)
+    plain = faceted(vertices, f, 1.5, **args)
+    shared = faceted(vertices, f, 1.5, share_vertices=True, **args)
+    assert len(shared.faces) == len(plain.faces) == 4 * len(f) - 2 and len(shared.vertices) == 4 * len(v)
+    again = shared.unshared()
+    for name in ("vertices", "faces", "uvs", "weights", "normals"):
+        assert getattr(again, name).tobytes() == getattr(plain, name).tobytes(), name
+    kept = concat_parts([shared, shared], stored=True)
+    assert kept.uv_faces is not None and len(kept.vertices) == 2 * len(shared.vertices)
+    assert concat_parts([again, again], stored=True).uvs.tobytes() == kept.unshared().uvs.tobytes()
+    mixed = concat_parts([shared, plain])
+    assert mixed.uv_faces is None and mixed.vertices.tobytes() == concat_parts([plain, plain]).vertices.tobytes()
+    flat = faceted(vertices, f, 1.5, share_vertices=True)
+    assert concat_parts([shared, flat]).uv_faces is None      # no smooth normals made up for the flat part
+
+
+def test_a_mesh_object_checks_its_uv_faces():
+    from scenegen.spec import MeshObject
+
+    part = faceted(icosahedron_template()[0], icosahedron_template()[1], 1.0, share_vertices=True)
+    obj = MeshObject("cluster", "trees", "leaves", part.vertices, part.faces, part.uvs, uv_faces=part.uv_faces)
+    assert obj.corner_uvs().shape == (20, 3, 2) and len(obj.unshared().vertices) == 60
+    with pytest.raises(ValueError, match="UV face index out of range"):
+        MeshObject("cluster", "trees", "leaves", part.vertices, part.faces, part.uvs[:30], uv_faces=part.uv_faces)
+    with pytest.raises(ValueError, match="UVs for 12 vertices"):
+        MeshObject("cluster", "trees", "leaves", part.vertices, part.faces, part.uvs)

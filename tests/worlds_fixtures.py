@@ -21,7 +21,7 @@ def face_areas(obj) -> np.ndarray:
 
 
 def uv_areas(obj) -> np.ndarray:
-    t = obj.uvs[obj.faces].astype(np.float64)
+    t = obj.corner_uvs().astype(np.float64)
     e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
     return 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
 

@@ -39,13 +39,18 @@ def _set_attribute(mesh, name: str, data_type: str, domain: str, values: np.ndar
 
 
 def create_mesh_object(scene, obj: MeshObject, material):
-    """One Blender object with obj's exact vertices, faces and per-corner UVs, and material; returns it.
+    """One Blender object with obj's exact vertices, faces and per-corner UVs (a faceted mesh's own, or each
+    vertex's), and material; returns it.
 
     Shading normals of the SceneSpec become free custom normals (the ``custom_normal`` point attribute
     of Blender 4.5+): stored as the exact vectors, where the older tangent-space encoding rounded them
     by up to 0.013."""
     import bpy
 
+    if obj.normals is None:
+        # A faceted mesh without shading normals is shaded flat. Its vertices are unshared here: Cycles shades a
+        # face marked sharp a little differently (up to 3 % in a pixel) from the same face with a vertex per corner.
+        obj = obj.unshared()
     n_faces = len(obj.faces)
     corners = obj.faces.astype(np.int32).ravel()
     mesh = bpy.data.meshes.new(obj.name)
@@ -55,7 +60,7 @@ def create_mesh_object(scene, obj: MeshObject, material):
     _set_attribute(mesh, "position", "FLOAT_VECTOR", "POINT", obj.vertices.astype(np.float32))
     _set_attribute(mesh, ".corner_vert", "INT", "CORNER", corners)
     mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * n_faces, 3, dtype=np.int32))
-    _set_attribute(mesh, "UVMap", "FLOAT2", "CORNER", obj.uvs[corners].astype(np.float32))
+    _set_attribute(mesh, "UVMap", "FLOAT2", "CORNER", obj.corner_uvs().astype(np.float32))
     if obj.normals is not None:
         _set_attribute(mesh, "custom_normal", "FLOAT_VECTOR", "POINT", obj.normals.astype(np.float32))
     else:

@@ -168,8 +168,8 @@ def scene_dict(spec: SceneSpec, intr: Intrinsics, samples: int, texture_size: in
     scene: dict = {"type": "scene"}
     by_material: dict[str, list[MeshObject]] = {}
     for obj in spec.objects:
-        if len(obj.faces):
-            by_material.setdefault(obj.material, []).append(obj)
+        if len(obj.faces):      # Mitsuba keeps UVs per vertex: a faceted mesh's corners become vertices
+            by_material.setdefault(obj.material, []).append(obj.unshared())
     baked = functools.lru_cache(maxsize=None)(lambda name: bake(spec.materials[name], texture_size))
     for i, (mat_name, objects) in enumerate(sorted(by_material.items())):
         material = spec.materials[mat_name]

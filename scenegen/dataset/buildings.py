@@ -152,6 +152,7 @@ def _keep_faces(obj: MeshObject, keep: np.ndarray) -> MeshObject | None:
         return obj
     if not keep.any():
         return None
+    obj = obj.unshared()        # UVs per vertex, so that compacting the vertices compacts the UVs
     used, faces = np.unique(obj.faces[keep], return_inverse=True)
     changes = {"vertices": obj.vertices[used], "faces": faces.reshape(-1, 3), "uvs": obj.uvs[used]}
     if getattr(obj, "weights", None) is not None:      # per-vertex material blend, where the spec has it

@@ -65,7 +65,8 @@ def removal_seed(world_seed: int, variant: str) -> int:
 
 
 def geometry_hash(spec: SceneSpec) -> str:
-    """sha256 of the static geometry only (every object's name, category, material, vertices, faces, UVs).
+    """sha256 of the static geometry only (every object's name, category, material, vertices, faces, UVs and
+    UV faces).
 
     Unlike SceneSpec.content_hash it leaves out sun, sky, weather, material appearance and settings,
     so worlds that differ only in weather share it.
@@ -73,7 +74,7 @@ def geometry_hash(spec: SceneSpec) -> str:
     h = hashlib.sha256()
     for obj in spec.objects:
         h.update(json.dumps([obj.name, obj.category, obj.material]).encode())
-        for arr in (obj.vertices, obj.faces, obj.uvs):
+        for arr in (obj.vertices, obj.faces, obj.uvs) + (() if obj.uv_faces is None else (obj.uv_faces,)):
             h.update(str(arr.dtype).encode() + str(arr.shape).encode())
             h.update(np.ascontiguousarray(arr).tobytes())
     return h.hexdigest()

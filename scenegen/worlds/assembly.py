@@ -38,5 +38,5 @@ class Assembler:
             if not np.all(np.isfinite(part.vertices)) or not np.all(np.isfinite(part.uvs)):
                 raise ValueError(f"object {key!r} has non-finite coordinates")
             out.append(MeshObject(key, category, material, part.vertices, part.faces, part.uvs, part.weights,
-                                  part.normals))
+                                  part.normals, part.uv_faces))
         return out

@@ -3,7 +3,10 @@
 A Part is (vertices (N, 3), faces (M, 3), uvs (N, 2)) with faces counter-clockwise seen from outside and
 UVs in texture tiles. ``faceted`` gives every face its own vertices and UVs projected on the face's
 plane: u runs horizontally along the face, v up the face (along the slope; world z on walls), both in
-metres divided by the tile size, so walls get (distance along the wall, height) / tile_m.
+metres divided by the tile size, so walls get (distance along the wall, height) / tile_m. With
+``share_vertices`` it keeps the template's vertices shared between faces and gives the UVs per face corner
+instead (``uv_faces``, scenegen.spec.MeshObject): the same surface in half the vertices, for the millions of
+leaf clusters of a forest.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenegen.spec import MESH_STORED_TYPES
+from scenegen.spec import MESH_STORED_TYPES, unshare_corners
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -27,6 +30,7 @@ class Part:
     uvs: np.ndarray
     weights: np.ndarray | None = None
     normals: np.ndarray | None = None        # (N, 3) unit shading normals (scenegen.spec)
+    uv_faces: np.ndarray | None = None       # (M, 3): UVs per face corner, vertices shared (scenegen.spec)
 
     @staticmethod
     def empty() -> "Part":
@@ -38,7 +42,15 @@ class Part:
     def with_weights(self, weights) -> "Part":
         """The same mesh with blend weights (N,) (a scalar for all vertices), clipped to [0, 1]."""
         w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (len(self.vertices),))
-        return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0), self.normals)
+        return Part(self.vertices, self.faces, self.uvs, np.clip(w, 0.0, 1.0), self.normals, self.uv_faces)
+
+    def unshared(self) -> "Part":
+        """The same mesh with UVs per vertex (every face corner a vertex of its own where uv_faces is set)."""
+        if self.uv_faces is None:
+            return self
+        faces, uvs, (vertices, weights, normals) = unshare_corners(self.faces, self.uv_faces, self.uvs,
+                                                                   (self.vertices, self.weights, self.normals))
+        return Part(vertices, faces, uvs, weights, normals)
 
 
 def concat_parts(parts: list[Part], stored: bool = False) -> Part:
@@ -46,11 +58,17 @@ def concat_parts(parts: list[Part], stored: bool = False) -> Part:
     own vertex normals where it has none) kept if any part has them. ``stored``: uvs, weights, normals and
     faces come out in the narrower types a SceneSpec stores (scenegen.spec.MESH_STORED_TYPES), rounded as a
     later conversion would round them but without the full-size float64 copies in between (a 1,200 m
-    forest's meshes are 20 M vertices: the copies and their fresh pages cost seconds)."""
+    forest's meshes are 20 M vertices: the copies and their fresh pages cost seconds). UVs per face corner
+    (``uv_faces``) are kept where every part has them (and either all or none have normals); otherwise the parts
+    that have them are unshared first, so that every vertex has one UV and a faceted part stays flat."""
     parts = [p for p in parts if len(p.faces)]
     if not parts:
         return Part.empty()
     types = MESH_STORED_TYPES if stored else {}
+    per_corner = (all(p.uv_faces is not None for p in parts)
+                  and len({p.normals is None for p in parts}) == 1)   # no smoothed normals made up for shared vertices
+    if not per_corner:
+        parts = [p.unshared() for p in parts]
 
     def joined(arrays, name):
         return np.concatenate(arrays, dtype=types.get(name), casting="same_kind")
@@ -61,13 +79,23 @@ def concat_parts(parts: list[Part], stored: bool = False) -> Part:
     if any(p.normals is not None for p in parts):
         normals = joined([p.normals if p.normals is not None else vertex_normals(p.vertices, p.faces)
                           for p in parts], "normals")
-    faces = np.empty((sum(len(p.faces) for p in parts), 3), dtype=types.get("faces", np.int64))
-    row = offset = 0
-    for p in parts:                           # shifted in place: no shifted copy of each part's faces
-        np.add(p.faces, offset, out=faces[row:row + len(p.faces)], casting="same_kind")
-        row, offset = row + len(p.faces), offset + len(p.vertices)
+    faces = shifted_faces([p.faces for p in parts], [len(p.vertices) for p in parts], types.get("faces", np.int64))
+    uv_faces = None
+    if per_corner:
+        uv_faces = shifted_faces([p.uv_faces for p in parts], [len(p.uvs) for p in parts], types.get("faces", np.int64))
     return Part(np.concatenate([p.vertices for p in parts]), faces, joined([p.uvs for p in parts], "uvs"),
-                weights, normals)
+                weights, normals, uv_faces)
+
+
+def shifted_faces(faces: list[np.ndarray], counts: list[int], dtype) -> np.ndarray:
+    """The face arrays stacked, each shifted by the counts of the vertices before it, into one array of dtype:
+    shifted in place, without a shifted copy of each part's faces."""
+    out = np.empty((sum(len(f) for f in faces), 3), dtype=dtype)
+    row = offset = 0
+    for f, count in zip(faces, counts):
+        np.add(f, offset, out=out[row:row + len(f)], casting="same_kind")
+        row, offset = row + len(f), offset + count
+    return out
 
 
 def sum_at_corners(face_values: np.ndarray, faces: np.ndarray, vertex_count: int) -> np.ndarray:
@@ -110,7 +138,8 @@ def face_normals(tri: np.ndarray) -> np.ndarray:
 
 
 def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: float | np.ndarray = 0.0,
-            min_area: float = 1e-6, weights: np.ndarray | None = None, normals: np.ndarray | None = None) -> Part:
+            min_area: float = 1e-6, weights: np.ndarray | None = None, normals: np.ndarray | None = None,
+            share_vertices: bool = False) -> Part:
     """Unshare vertices per face and project UVs onto each face's plane (see module docstring).
 
     vertices: (V, 3) or (B, V, 3) for B instances of one template; faces: (F, 3) template faces.
@@ -118,36 +147,47 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     weights: blend weights broadcastable to (B, V) (per instance: (B, 1)), carried to the new vertices;
     normals: shading normals (B, V, 3), likewise.
     Faces with area below min_area (m²) are dropped.
+    share_vertices: keep the B x V vertices (and their weights and normals) and give the UVs per face corner
+    (``Part.uv_faces``); ``unshared()`` of that part is, to the bit, what this function returns without it.
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     if vertices.ndim == 2:
         vertices = vertices[None]
-    batch = vertices.shape[0]
-    corner_weights = None
-    if weights is not None:
-        w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, vertices.shape[1]))
-        corner_weights = np.take(w, faces, axis=1).reshape(-1, 3)
-    corner_normals = None
-    if normals is not None:
-        corner_normals = np.take(np.broadcast_to(np.asarray(normals, dtype=np.float64), vertices.shape), faces,
-                                 axis=1).reshape(-1, 3, 3)
+    batch, count = vertices.shape[:2]
     # (B, F, 3, 3); np.take lays it out in that order, where vertices[:, faces] would not (its reshape: a copy)
-    tri = np.take(vertices, faces, axis=1)
-    origin = np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,))
-    origin = np.repeat(origin, len(faces))
-    tri = tri.reshape(-1, 3, 3)
+    tri = np.take(vertices, faces, axis=1).reshape(-1, 3, 3)
+    origin = np.repeat(np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,)), len(faces))
     n = face_normals(tri)
     area2 = row_lengths(n)
     keep = area2 > 2.0 * min_area
-    if not keep.all():           # most templates drop no face: then the selections would be copies of everything
+    dropped = not keep.all()     # most templates drop no face: then the selections would be copies of everything
+    if dropped:
         tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
-        corner_weights = None if corner_weights is None else corner_weights[keep]
-        corner_normals = None if corner_normals is None else corner_normals[keep]
-    if corner_weights is not None:
-        corner_weights = np.clip(corner_weights.reshape(-1), 0.0, 1.0)
-    if corner_normals is not None:
-        corner_normals = corner_normals.reshape(-1, 3)
-    n = n / area2[:, None]
+    uvs = _face_plane_uvs(tri, n / area2[:, None], origin, tile_m)
+    if share_vertices:
+        shared = (faces[None] + count * np.arange(batch)[:, None, None]).reshape(-1, 3)
+        w = None if weights is None else np.clip(
+            np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, count)).reshape(-1), 0.0, 1.0)
+        normals = None if normals is None else np.broadcast_to(
+            np.asarray(normals, dtype=np.float64), vertices.shape).reshape(-1, 3)
+        return Part(vertices.reshape(-1, 3), shared[keep] if dropped else shared, uvs, w, normals,
+                    np.arange(len(uvs), dtype=np.int64).reshape(-1, 3))
+    corner_weights = corner_normals = None
+    if weights is not None:
+        w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, count))
+        corner_weights = np.take(w, faces, axis=1).reshape(-1, 3)
+        corner_weights = np.clip((corner_weights[keep] if dropped else corner_weights).reshape(-1), 0.0, 1.0)
+    if normals is not None:
+        corner_normals = np.take(np.broadcast_to(np.asarray(normals, dtype=np.float64), vertices.shape), faces,
+                                 axis=1).reshape(-1, 3, 3)
+        corner_normals = (corner_normals[keep] if dropped else corner_normals).reshape(-1, 3)
+    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights,
+                corner_normals)
+
+
+def _face_plane_uvs(tri: np.ndarray, n: np.ndarray, origin: np.ndarray, tile_m: float) -> np.ndarray:
+    """UVs (M * 3, 2) of triangles tri (M, 3, 3) with unit normals n (M, 3), projected on each face's plane:
+    u horizontal along the face, v up it (module docstring), z measured from origin (M,), in tiles of tile_m."""
     flat = np.abs(n[:, 2]) > 0.95
     t = np.stack([-n[:, 1], n[:, 0], np.zeros(len(n))], axis=1)
     t_len = row_lengths(t)
@@ -161,8 +201,7 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     v = np.einsum("mkc,mc->mk", shifted, b)
     uvs = np.stack([u, v], axis=-1).reshape(-1, 2)
     uvs /= tile_m
-    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights,
-                corner_normals)
+    return uvs
 
 
 # ------------------------------------------------------------------ templates (shared vertices)
@@ -326,7 +365,7 @@ def lumpy_spheres(rng: np.random.Generator, centre, radii, tile_m: float, level:
         outer /= np.maximum(np.linalg.norm(outer, axis=-1, keepdims=True), 1e-12)
         normals = (1.0 - envelope_share) * normals + envelope_share * outer
         normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-12)
-    return faceted(verts, f, tile_m, weights=weights, normals=normals)
+    return faceted(verts, f, tile_m, weights=weights, normals=normals, share_vertices=True)
 
 
 def tubes(p0: np.ndarray, p1: np.ndarray, r0, r1, sides: int, tile_m: float, weights=None) -> Part:
