@@ -198,3 +198,30 @@ def test_render_config_takes_the_preset():
     assert cfg.flight.flyover_pitch_deg[0] >= 85.0
     with pytest.raises(UserError, match="flight preset"):
         RenderConfig(flight_preset="low")
+
+
+def test_a_pitch_by_quantiles_draws_as_many_flights_between_each_two():
+    from scenegen.trajectories.planners import _uniform
+
+    rng = np.random.default_rng(0)
+    pitches = np.array([_uniform(rng, [12.0, 28.0, 38.0]) for _ in range(4000)])
+    assert pitches.min() >= 12.0 and pitches.max() <= 38.0
+    assert abs(np.median(pitches) - 28.0) < 0.5 and abs(np.mean(pitches < 20.0) - 0.25) < 0.03
+    five = np.array([_uniform(rng, [12.0, 26.0, 28.0, 33.0, 38.0]) for _ in range(4000)])
+    assert abs(np.mean(five < 26.0) - 0.25) < 0.03 and abs(np.mean(five < 28.0) - 0.5) < 0.03
+    pair, triple = np.random.default_rng(5), np.random.default_rng(5)
+    _uniform(pair, [12.0, 38.0]), _uniform(triple, [12.0, 28.0, 38.0])
+    assert pair.uniform() == triple.uniform()                 # one draw either way: what follows is unchanged
+    assert _uniform(np.random.default_rng(1), [12.0, 38.0]) == np.random.default_rng(1).uniform(12.0, 38.0)
+
+
+@pytest.mark.parametrize("kind", ["forward", "flyover"])
+def test_flights_keep_a_pitch_given_by_quantiles(world, kind):
+    key = f"{kind}_pitch_deg"
+    cfg = FlightConfig(**{key: [20.0, 24.0, 60.0]})
+    pitch = [make_trajectory(kind, world, INTR, 4, seed, cfg).settings["pitch_deg"] for seed in range(12)]
+    assert all(20.0 <= p <= 60.0 for p in pitch) and sum(p <= 24.0 for p in pitch) >= 3
+    with pytest.raises(ValueError, match="evenly spaced quantiles"):
+        FlightConfig(**{key: [30.0, 20.0, 40.0]})
+    with pytest.raises(ValueError, match=r"must be \[low, high\] in rising order"):
+        FlightConfig(orbit_radius_m=[30.0, 40.0, 50.0])

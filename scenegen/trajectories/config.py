@@ -9,10 +9,18 @@ def _range(lo: float, hi: float):
     return field(default_factory=lambda: [lo, hi])
 
 
+PITCH_QUANTILE_KEYS = ("forward_pitch_deg", "flyover_pitch_deg")
+
+
 @dataclass
 class FlightConfig:
     """Ranges are [low, high]; a value is drawn uniformly from the seed. Altitudes are metres above the
     point of interest's ground height; speeds in m/s; angles in degrees (pitch: below the horizon).
+    The pitches of forward flights and flyovers may also be given by more values (PITCH_QUANTILE_KEYS): the
+    pitches at evenly spaced quantiles from the first (low) to the last (high), drawn by interpolating between
+    them ([low, median, high]: half the flights below the median, half above), so that a target's skewed spread
+    is kept: the lewis photos' pitch is 12 / 26 / 28 / 33 / 38 degrees at their 5th / 27.5th / 50th / 72.5th / 95th
+    percentiles, which a uniform draw over 12-38 flies too shallow, showing the sky in more of the frames.
 
     The defaults keep what the camera looks at well within the 100 m maximum depth (an orbit's slant
     range to its target is at most ~86 m, a flyover's ground at most ~70 m below), so that a frame spans
@@ -51,8 +59,10 @@ class FlightConfig:
     def __post_init__(self):
         for name, value in vars(self).items():
             if isinstance(value, list):
-                if len(value) != 2 or value[0] > value[1]:
-                    raise ValueError(f"flight setting {name} must be [low, high] with low <= high, got {value}")
+                quantiles = name in PITCH_QUANTILE_KEYS
+                if not (len(value) == 2 or quantiles and len(value) > 2) or sorted(value) != list(value):
+                    shape = "[low, high] or [low, ..., high] at evenly spaced quantiles" if quantiles else "[low, high]"
+                    raise ValueError(f"flight setting {name} must be {shape} in rising order, got {value}")
         if self.fps <= 0:
             raise ValueError(f"flight setting fps must be positive, got {self.fps}")
         if self.clearance_m < 0 or self.clearance_radius_m < 0:

@@ -31,7 +31,12 @@ class FlightPlan:
 
 
 def _uniform(rng: np.random.Generator, bounds: list[float]) -> float:
-    return float(rng.uniform(bounds[0], bounds[1]))
+    """A value from [low, high], uniformly; from more values, the values at evenly spaced quantiles (FlightConfig),
+    by interpolating between them at a uniform quantile. One draw either way, so the draws after it are the same."""
+    if len(bounds) == 2:
+        return float(rng.uniform(bounds[0], bounds[1]))
+    quantile = float(rng.uniform(0.0, 1.0))
+    return float(np.interp(quantile, np.linspace(0.0, 1.0, len(bounds)), bounds))
 
 
 def plan_orbit(rng: np.random.Generator, spec: SceneSpec, cfg: FlightConfig, times: np.ndarray) -> FlightPlan:
