@@ -20,6 +20,18 @@ PERCENTILES = (5, 50, 95)
 NADIR_DEG = 30.0
 
 
+# The pitch at these percentiles: a flight's pitch is drawn between them (scenegen/trajectories/config.py), so that
+# a plan flies the target's spread, not only its range (lewis: 36 of 42 photos at 23-39 deg, 5 far outside).
+PITCH_QUANTILES = (5.0, 27.5, 50.0, 72.5, 95.0)
+
+
+def pitch_quantiles(poses: np.ndarray) -> list[float] | None:
+    """The pitch of the poses (N, 4, 4) at PITCH_QUANTILES, or None without poses."""
+    if len(poses) == 0:
+        return None
+    return [float(v) for v in np.percentile(pitch_deg(poses), PITCH_QUANTILES)]
+
+
 def percentiles(values) -> list[float] | None:
     """[5th, 50th, 95th] percentile of the finite values, or None when there are none."""
     v = np.asarray(values, dtype=np.float64).ravel()

@@ -17,7 +17,7 @@ import numpy as np
 from eval.gps_alignment import frame_gps
 from eval.gt_real import STATS_FILE
 from eval.match.envelope import (back_project, bank_deg, ground_below, motion, percentiles, pitch_deg,
-                                 pooled_percentiles, position_bins, position_histogram, roll_deg)
+                                 pitch_quantiles, pooled_percentiles, position_bins, position_histogram, roll_deg)
 from render.sequence import Sequence, read_sequence
 from scenegen.errors import UserError
 from scenegen.spread import evenly_spread
@@ -158,7 +158,8 @@ def measure_target(folders: list[str | Path], log=print) -> dict:
             out["envelope_union"] = {
                 "pitch_deg": [min(p[0] for p, _ in each), max(p[2] for p, _ in each)],
                 "height_m": [min(h[0] for _, h in each), max(h[2] for _, h in each)]}
-        out.update(pitch_deg=percentiles(pitch_deg(poses)), roll_deg=percentiles(roll_deg(poses)),
+        out.update(pitch_deg=percentiles(pitch_deg(poses)), pitch_quantiles_deg=pitch_quantiles(poses),
+                   roll_deg=percentiles(roll_deg(poses)),
                    bank_deg=percentiles(bank_deg(poses)),
                    height_m=percentiles(heights), depth_m=percentiles(depth),
                    depth_p99_m=float(np.percentile(depth, 99)) if depth.size else None,
@@ -169,7 +170,7 @@ def measure_target(folders: list[str | Path], log=print) -> dict:
             out["not_measured"].append(f"{len(seqs) - len(metric)} of the sequences have no metric, Z-up poses: only "
                                        f"the others' envelopes are measured")
     else:
-        out.update(pitch_deg=None, roll_deg=None, bank_deg=None, height_m=None, depth_m=None, depth_max_m=None)
+        out.update(pitch_deg=None, pitch_quantiles_deg=None, roll_deg=None, bank_deg=None, height_m=None, depth_m=None, depth_max_m=None)
         out["not_measured"].append(
             "height above ground, pitch, roll and depth: no metric, Z-up poses (run `scenegen gt-real` on photos "
             "with GPS, or give --sfm); the plan keeps its default envelopes for them")

@@ -17,6 +17,8 @@ import copy
 import math
 from pathlib import Path
 
+import numpy as np
+
 from scenegen.atomic import atomic_write_text
 from scenegen.errors import UserError
 
@@ -55,8 +57,8 @@ def _pixels(resolution: str) -> int:
     return w * h
 
 
-def _rounded(pair) -> list[float]:
-    return [round(float(pair[0]), 1), round(float(pair[1]), 1)]
+def _rounded(values) -> list[float]:
+    return [round(float(v), 1) for v in values]
 
 
 def nice_max_depth(target: dict) -> float:
@@ -81,6 +83,8 @@ def flight_envelope(target: dict) -> dict:
         p5, p95 = (min(max(p, 1.0), 90.0) for p in (p5, p95))
         heights = _rounded([max(h5, 5.0), max(h95, h5 + 1.0)])
         pitches = _rounded([p5, max(p95, p5)])
+        if not union and target.get("pitch_quantiles_deg"):     # one target: its spread, not only its range
+            pitches = _rounded(np.maximum.accumulate(np.clip(target["pitch_quantiles_deg"], 1.0, 90.0)))
         flight.update(forward_altitude_m=heights, forward_pitch_deg=pitches, flyover_altitude_m=heights,
                       flyover_pitch_deg=pitches, orbit_altitude_m=heights,
                       flyover_altitude_variation_m=[0.0, round(min(8.0, (h95 - h5) / 4.0), 1)],
