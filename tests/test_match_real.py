@@ -72,15 +72,14 @@ def test_a_range_of_cameras_is_drawn_per_world():
         parse_plan({**matched_plan(target), "render": {"hfov_deg": [80.0, 60.0]}}, "bad plan")
 
 
-def test_the_photos_pitch_spread_becomes_the_flights_pitch_quantiles():
+def test_a_flight_table_takes_the_photos_pitch_quantiles_as_they_are():
     target = {"aspect": 4 / 3, "hfov_deg": 71.2, "height_m": [48.0, 80.0, 94.0], "pitch_deg": [12.0, 28.3, 38.3],
               "pitch_quantiles_deg": [12.04, 26.1, 28.3, 32.9, 38.3]}
     plan = matched_plan(target)
-    assert plan["flight"]["forward_pitch_deg"] == plan["flight"]["flyover_pitch_deg"] == [12.0, 26.1, 28.3, 32.9, 38.3]
-    parsed = parse_plan(plan, "the written plan")
+    assert plan["flight"]["forward_pitch_deg"] == [12.0, 38.3]         # the plan flies the range (not the default)
+    plan["flight"]["forward_pitch_deg"] = plan["flight"]["flyover_pitch_deg"] = target["pitch_quantiles_deg"]
+    parsed = parse_plan(plan, "the edited plan")
     assert all(len(t.render_values()["flight"]["forward_pitch_deg"]) == 5 for t in plan_tasks(parsed)[:4])
-    without = matched_plan({k: v for k, v in target.items() if k != "pitch_quantiles_deg"})
-    assert without["flight"]["forward_pitch_deg"] == [12.0, 38.3]      # a target measured before: its range
 
 
 def test_the_bank_of_the_photos_becomes_the_flights_roll_range():
@@ -246,9 +245,10 @@ def test_match_real_recovers_the_camera_and_flight_of_a_rendered_sequence(tmp_pa
     assert plan["render"]["hfov_deg"] == pytest.approx(HFOV, abs=0.01)
     assert plan["render"]["resolution"] == "128x96"          # 4:3 within the default plan's 192x96 pixels
     assert plan["render"]["max_depth"] == 1000.0
-    pitches = plan["flight"]["forward_pitch_deg"]               # the target's pitch at its PITCH_QUANTILES
-    assert len(pitches) == 5 and pitches == sorted(pitches) and PITCH - 2 < pitches[0] and pitches[-1] < PITCH + 2
-    assert pitches == pytest.approx(target["pitch_quantiles_deg"], abs=0.06)
+    low, high = plan["flight"]["forward_pitch_deg"]
+    assert PITCH - 2 < low <= high < PITCH + 2
+    quantiles = target["pitch_quantiles_deg"]                  # the spread, for a [flight] table to take as it is
+    assert len(quantiles) == 5 and quantiles == sorted(quantiles) and low - 0.06 <= quantiles[0] <= quantiles[-1] <= high + 0.06
     low, high = plan["flight"]["roll_deg"]
     assert BANK - 1 < low <= high < BANK + 1
     low, high = plan["flight"]["forward_altitude_m"]

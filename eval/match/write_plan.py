@@ -17,8 +17,6 @@ import copy
 import math
 from pathlib import Path
 
-import numpy as np
-
 from scenegen.atomic import atomic_write_text
 from scenegen.errors import UserError
 
@@ -82,9 +80,10 @@ def flight_envelope(target: dict) -> dict:
             (h5, h95), (p5, p95) = union["height_m"], union["pitch_deg"]
         p5, p95 = (min(max(p, 1.0), 90.0) for p in (p5, p95))
         heights = _rounded([max(h5, 5.0), max(h95, h5 + 1.0)])
+        # The range, drawn uniformly. The target's spread (match.json's pitch_quantiles_deg, which a [flight] table
+        # takes as it is) matched the lewis photos' sky but taught no better depth (BENCHMARKS.md, "the photos' sky
+        # against the plans'": 0.862 against 0.871 on lewis, 3 seeds), so it is not the default.
         pitches = _rounded([p5, max(p95, p5)])
-        if not union and target.get("pitch_quantiles_deg"):     # one target: its spread, not only its range
-            pitches = _rounded(np.maximum.accumulate(np.clip(target["pitch_quantiles_deg"], 1.0, 90.0)))
         flight.update(forward_altitude_m=heights, forward_pitch_deg=pitches, flyover_altitude_m=heights,
                       flyover_pitch_deg=pitches, orbit_altitude_m=heights,
                       flyover_altitude_variation_m=[0.0, round(min(8.0, (h95 - h5) / 4.0), 1)],
