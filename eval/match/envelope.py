@@ -20,8 +20,9 @@ PERCENTILES = (5, 50, 95)
 NADIR_DEG = 30.0
 
 
-# The pitch at these percentiles: a flight's pitch is drawn between them (scenegen/trajectories/config.py), so that
-# a plan flies the target's spread, not only its range (lewis: 36 of 42 photos at 23-39 deg, 5 far outside).
+# The pitch at these percentiles, recorded in match.json: a [flight] table that lists them draws each flight's pitch
+# between them (scenegen/trajectories/config.py) and flies the target's spread, not only its range (lewis: 36 of 42
+# photos at 23-39 deg, 5 far outside).
 PITCH_QUANTILES = (5.0, 27.5, 50.0, 72.5, 95.0)
 
 

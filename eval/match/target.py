@@ -170,7 +170,8 @@ def measure_target(folders: list[str | Path], log=print) -> dict:
             out["not_measured"].append(f"{len(seqs) - len(metric)} of the sequences have no metric, Z-up poses: only "
                                        f"the others' envelopes are measured")
     else:
-        out.update(pitch_deg=None, pitch_quantiles_deg=None, roll_deg=None, bank_deg=None, height_m=None, depth_m=None, depth_max_m=None)
+        out.update(pitch_deg=None, pitch_quantiles_deg=None, roll_deg=None, bank_deg=None, height_m=None, depth_m=None,
+                   depth_max_m=None)
         out["not_measured"].append(
             "height above ground, pitch, roll and depth: no metric, Z-up poses (run `scenegen gt-real` on photos "
             "with GPS, or give --sfm); the plan keeps its default envelopes for them")
