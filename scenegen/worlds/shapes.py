@@ -164,25 +164,18 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     if dropped:
         tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
     uvs = _face_plane_uvs(tri, n / area2[:, None], origin, tile_m)
+    shared = (faces[None] + count * np.arange(batch)[:, None, None]).reshape(-1, 3)
+    w = None if weights is None else np.clip(
+        np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, count)).reshape(-1), 0.0, 1.0)
+    normals = None if normals is None else np.broadcast_to(
+        np.asarray(normals, dtype=np.float64), vertices.shape).reshape(-1, 3)
+    part = Part(vertices.reshape(-1, 3), shared[keep] if dropped else shared, uvs, w, normals,
+                np.arange(len(uvs), dtype=np.int64).reshape(-1, 3))
     if share_vertices:
-        shared = (faces[None] + count * np.arange(batch)[:, None, None]).reshape(-1, 3)
-        w = None if weights is None else np.clip(
-            np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, count)).reshape(-1), 0.0, 1.0)
-        normals = None if normals is None else np.broadcast_to(
-            np.asarray(normals, dtype=np.float64), vertices.shape).reshape(-1, 3)
-        return Part(vertices.reshape(-1, 3), shared[keep] if dropped else shared, uvs, w, normals,
-                    np.arange(len(uvs), dtype=np.int64).reshape(-1, 3))
-    corner_weights = corner_normals = None
-    if weights is not None:
-        w = np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, count))
-        corner_weights = np.take(w, faces, axis=1).reshape(-1, 3)
-        corner_weights = np.clip((corner_weights[keep] if dropped else corner_weights).reshape(-1), 0.0, 1.0)
-    if normals is not None:
-        corner_normals = np.take(np.broadcast_to(np.asarray(normals, dtype=np.float64), vertices.shape), faces,
-                                 axis=1).reshape(-1, 3, 3)
-        corner_normals = (corner_normals[keep] if dropped else corner_normals).reshape(-1, 3)
-    return Part(tri.reshape(-1, 3), np.arange(len(tri) * 3, dtype=np.int64).reshape(-1, 3), uvs, corner_weights,
-                corner_normals)
+        return part
+    corners = part.faces.ravel()          # a vertex per corner: tri holds their positions already
+    return Part(tri.reshape(-1, 3), np.arange(len(corners), dtype=np.int64).reshape(-1, 3), uvs,
+                None if w is None else w[corners], None if normals is None else normals[corners])
 
 
 def _face_plane_uvs(tri: np.ndarray, n: np.ndarray, origin: np.ndarray, tile_m: float) -> np.ndarray:
