@@ -15,6 +15,7 @@ from scipy.ndimage import maximum_filter
 from scenegen.spec import HeightGrid, MeshObject
 
 CHUNK_TRIANGLES = 1 << 16
+PENDING_BOXES = 1 << 22         # boxes gathered before they are reduced: 64 MB of cells and tops
 
 
 @functools.lru_cache(maxsize=None)
@@ -66,7 +67,9 @@ class CellRaiser:
 
     def __init__(self, grid: np.ndarray, x0: float, y0: float, cell: float):
         self.grid, self.x0, self.y0, self.cell = grid, x0, y0, cell
-        self._corners: dict[tuple[int, int], np.ndarray] = {}
+        self._corners: dict[tuple[int, int], np.ndarray] = {}          # shape -> its first corners' tops (flat)
+        self._pending: dict[tuple[int, int], list[tuple[np.ndarray, np.ndarray]]] = {}   # shape -> (cells, tops)
+        self._pending_count = 0
 
     def triangles(self, tri: np.ndarray, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """The highest z of each triangle (M, 3, 3) over every cell its bounding box touches. Triangles wider than
@@ -113,42 +116,87 @@ class CellRaiser:
         if len(lo) == 0:
             return
         rows, cols = self.grid.shape
-        x0, y0, cell = self.x0, self.y0, self.cell
         # widen by a micrometre: a face lying on a cell boundary belongs to the cells on both sides
-        lo = lo - 1e-6
-        hi = hi + 1e-6
-        c0 = np.clip(np.floor((lo[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
-        c1 = np.clip(np.floor((hi[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
-        r0 = np.clip(np.floor((lo[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
-        r1 = np.clip(np.floor((hi[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
-        span_r, span_c = r1 - r0, c1 - c0
-        width = int(span_c.max()) + 1
-        shape_key = span_r * width + span_c
-        first = r0 * cols + c0
-        for key in np.unique(shape_key):
+        c0 = self._cells(lo[:, 0], -1e-6, self.x0, cols)
+        c1 = self._cells(hi[:, 0], 1e-6, self.x0, cols)
+        r0 = self._cells(lo[:, 1], -1e-6, self.y0, rows)
+        r1 = self._cells(hi[:, 1], 1e-6, self.y0, rows)
+        c1 -= c0                                          # the spans
+        r1 -= r0
+        width = int(c1.max()) + 1
+        shape_key = r1 * width + c1
+        r0 *= cols                                        # the first corner's cell
+        r0 += c0
+        keys = np.unique(shape_key)
+        for key in keys:
+            sel = shape_key == key if len(keys) > 1 else slice(None)
             shape = (int(key) // width, int(key) % width)
+            self._pending.setdefault(shape, []).append((r0[sel], np.array(zmax[sel])))
+        self._pending_count += len(lo)
+        if self._pending_count >= PENDING_BOXES:
+            self._reduce_pending()
+
+    def _reduce_pending(self) -> None:
+        """The boxes gathered so far into the corner grid of their shape: one maximum.at per shape (one large call
+        is several times faster than hundreds of small ones spread over the grids of several shapes)."""
+        for shape, boxes in self._pending.items():
             if shape not in self._corners:
-                self._corners[shape] = np.full(self.grid.shape, -np.inf)
-            sel = shape_key == key
-            np.maximum.at(self._corners[shape].reshape(-1), first[sel], zmax[sel])
+                self._corners[shape] = np.full(self.grid.size, -np.inf)
+            np.maximum.at(self._corners[shape], np.concatenate([b[0] for b in boxes]),
+                          np.concatenate([b[1] for b in boxes]))
+        self._pending.clear()
+        self._pending_count = 0
+
+    def _cells(self, coord: np.ndarray, widen: float, origin: float, count: int) -> np.ndarray:
+        """Cell index (clamped to the grid) of each coordinate widened by ``widen``: the same operations as
+        floor((coord + widen - origin) / cell), in place on one temporary."""
+        out = coord + widen
+        out -= origin
+        out /= self.cell
+        np.floor(out, out=out)
+        index = out.astype(np.int64)
+        np.clip(index, 0, count - 1, out=index)
+        return index
 
     def finish(self) -> None:
         """Write what was gathered into the grid."""
+        self._reduce_pending()
         grid = self.grid
         rows, cols = grid.shape
         for (dr, dc), corners in self._corners.items():
+            corners = corners.reshape(rows, cols)
             for a in range(dr + 1):
                 for b in range(dc + 1):
                     np.maximum(grid[a:, b:], corners[:rows - a, :cols - b], out=grid[a:, b:])
         self._corners.clear()
 
 
-def _raise_at_vertices(grid: np.ndarray, x0: float, y0: float, cell: float, vertices: np.ndarray) -> None:
-    """Raise each cell (clamped to the grid) to the highest vertex in it."""
-    rows, cols = grid.shape
-    c = np.clip(np.floor((vertices[:, 0] - x0) / cell).astype(np.int64), 0, cols - 1)
-    r = np.clip(np.floor((vertices[:, 1] - y0) / cell).astype(np.int64), 0, rows - 1)
-    np.maximum.at(grid.reshape(-1), r * cols + c, vertices[:, 2])
+class VertexRaiser:
+    """Raises each cell (clamped to the grid) to the highest vertex in it, gathered over many objects and reduced in
+    a few large maximum.at calls (several times faster than one call per object)."""
+
+    def __init__(self, grid: np.ndarray, x0: float, y0: float, cell: float):
+        self.grid, self.x0, self.y0, self.cell = grid, x0, y0, cell
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []
+        self._pending_count = 0
+
+    def vertices(self, vertices: np.ndarray) -> None:
+        rows, cols = self.grid.shape
+        c = np.clip(np.floor((vertices[:, 0] - self.x0) / self.cell).astype(np.int64), 0, cols - 1)
+        r = np.clip(np.floor((vertices[:, 1] - self.y0) / self.cell).astype(np.int64), 0, rows - 1)
+        r *= cols
+        r += c
+        self._pending.append((r, np.array(vertices[:, 2])))
+        self._pending_count += len(r)
+        if self._pending_count >= PENDING_BOXES:
+            self.finish()
+
+    def finish(self) -> None:
+        if self._pending:
+            np.maximum.at(self.grid.reshape(-1), np.concatenate([p[0] for p in self._pending]),
+                          np.concatenate([p[1] for p in self._pending]))
+        self._pending.clear()
+        self._pending_count = 0
 
 
 def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, float], cell_m: float) -> HeightGrid:
@@ -160,6 +208,7 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
     grid = np.full((rows, cols), lowest)
     points = np.full((rows, cols), lowest)
     raiser = CellRaiser(grid, xmin, ymin, cell_m)
+    point_raiser = VertexRaiser(points, xmin, ymin, cell_m)
     for o in objects:
         if not len(o.faces):
             continue
@@ -177,13 +226,14 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
             all_small &= bool(inside.all() and small.all())
             pieces.append((tri, lo, hi, inside))          # raised only if the object turns out to need it
         if all_small:
-            _raise_at_vertices(points, xmin, ymin, cell_m, o.vertices)
+            point_raiser.vertices(o.vertices)
             continue
         for tri, lo, hi, inside in pieces:
             if inside.all():
                 raiser.triangles(tri, (lo, hi))
             else:
                 raiser.triangles(tri[inside], (lo[inside], hi[inside]))
+    point_raiser.finish()
     # a triangle no wider than a cell touches only cells next to the cells of its corners
     np.maximum(grid, maximum_filter(points, size=3, mode="nearest"), out=grid)
     raiser.finish()

@@ -180,19 +180,31 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
 
 def _face_plane_uvs(tri: np.ndarray, n: np.ndarray, origin: np.ndarray, tile_m: float) -> np.ndarray:
     """UVs (M * 3, 2) of triangles tri (M, 3, 3) with unit normals n (M, 3), projected on each face's plane:
-    u horizontal along the face, v up it (module docstring), z measured from origin (M,), in tiles of tile_m."""
+    u horizontal along the face, v up it (module docstring), z measured from origin (M,), in tiles of tile_m.
+
+    Written out per component (a face's tangent t, bitangent b = n x t), not with stacked (M, 3) frames and einsum:
+    the same products, summed in einsum's order (0 + x t_x + z t_z + y t_y), so the same bits at two thirds of the
+    time on a forest's millions of leaf faces."""
     flat = np.abs(n[:, 2]) > 0.95
-    t = np.stack([-n[:, 1], n[:, 0], np.zeros(len(n))], axis=1)
-    t_len = row_lengths(t)
-    t = np.where(flat[:, None], np.array([1.0, 0.0, 0.0]), t / np.maximum(t_len, 1e-12)[:, None])
-    b = np.where(flat[:, None], np.array([0.0, 1.0, 0.0]), cross3(n, t))
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    length = np.sqrt(ny * ny + nx * nx)
+    np.maximum(length, 1e-12, out=length)
+    tx = np.where(flat, 1.0, -ny / length)
+    ty = np.where(flat, 0.0, nx / length)
+    tz = np.zeros(len(n))
+    bx = np.where(flat, 0.0, ny * tz - nz * ty)
+    by = np.where(flat, 1.0, nz * tx - nx * tz)
+    bz = np.where(flat, 0.0, nx * ty - ny * tx)
     shifted = tri                # x - 0.0 is x to the bit: only a nonzero origin needs the shifted copy
     if origin.any():
         shifted = tri.copy()
         shifted[..., 2] -= origin[:, None]
-    u = np.einsum("mkc,mc->mk", shifted, t)
-    v = np.einsum("mkc,mc->mk", shifted, b)
-    uvs = np.stack([u, v], axis=-1).reshape(-1, 2)
+    x, y, z = shifted[..., 0], shifted[..., 1], shifted[..., 2]
+    uvs = np.empty((len(n), 3, 2))
+    np.add(x * tx[:, None] + z * tz[:, None], y * ty[:, None], out=uvs[..., 0])
+    np.add(x * bx[:, None] + z * bz[:, None], y * by[:, None], out=uvs[..., 1])
+    uvs = uvs.reshape(-1, 2)
+    uvs += 0.0                   # einsum's sums start from +0.0, so a sum of -0.0 terms came out +0.0
     uvs /= tile_m
     return uvs
 
