@@ -71,10 +71,54 @@ def test_height_grid_is_the_same_whatever_its_chunks(kind, monkeypatch):
     spec = world(kind, 0)
     args = (spec.objects, spec.extent, spec.heights.cell_m)
     monkeypatch.setattr(heights, "CHUNK_TRIANGLES", 1 << 40)
+    monkeypatch.setattr(heights, "PENDING_BOXES", 1 << 40)
     whole = heights.height_grid(*args)
     monkeypatch.setattr(heights, "CHUNK_TRIANGLES", 1000)
+    monkeypatch.setattr(heights, "PENDING_BOXES", 5000)          # the boxes and vertices reduced many times
     assert max(len(o.faces) for o in spec.objects) > 1000
     assert np.array_equal(heights.height_grid(*args).heights, whole.heights)
+    assert np.array_equal(whole.heights, spec.heights.heights)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_faceted_parts_are_the_same_whatever_their_chunks(kind, monkeypatch):
+    """faceted() works through its faces in chunks (whole instances, or one instance's faces); each face is computed
+    on its own, so a world built with chunks of 97 faces is the world built in one chunk per call, to the bit."""
+    import scenegen.worlds.shapes as shapes
+    from scenegen.worlds import build_world
+
+    monkeypatch.setattr(shapes, "FACE_CHUNK", 1 << 40)
+    whole = build_world(kind, 3).content_hash()
+    monkeypatch.setattr(shapes, "FACE_CHUNK", 97)
+    assert build_world(kind, 3).content_hash() == whole
+
+
+def test_face_plane_uvs_are_einsums_projection_to_the_bit():
+    """The UVs written out per component are the projection onto each face's tangent frame as einsum sums it (the
+    form the worlds' hashes were made with), for level, sloped and vertical faces, raised origins and faces at the
+    origin, whose sums of signed zeros einsum makes +0."""
+    from scenegen.worlds.shapes import _face_plane_uvs
+
+    rng = np.random.default_rng(5)
+    tri = rng.normal(0.0, 20.0, (600, 3, 3))
+    tri[:100, :, 2] = tri[:100, :1, 2]                            # level
+    tri[100:200, :, 0] = tri[100:200, :1, 0]                      # vertical, facing x
+    tri[200:220] = [[0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [0.0, 2.0, 0.0]]   # facing -x through the origin
+    origin = np.where(rng.random(600) < 0.5, rng.uniform(0.0, 5.0, 600), 0.0)
+    origin[200:220] = 1.0                                          # u at the origin: a sum of three -0.0
+    n = face_normals(tri)
+    n /= row_lengths(n)[:, None]
+    flat = np.abs(n[:, 2]) > 0.95
+    t = np.stack([-n[:, 1], n[:, 0], np.zeros(len(n))], axis=1)
+    t = np.where(flat[:, None], [1.0, 0.0, 0.0], t / np.maximum(row_lengths(t), 1e-12)[:, None])
+    b = np.where(flat[:, None], [0.0, 1.0, 0.0], cross3(n, t))
+    shifted = tri.copy()
+    shifted[..., 2] -= origin[:, None]
+    expected = np.stack([np.einsum("mkc,mc->mk", shifted, t), np.einsum("mkc,mc->mk", shifted, b)], -1) / 1.5
+    got = _face_plane_uvs(tri, n, origin, 1.5)
+    assert got.tobytes() == expected.reshape(-1, 2).tobytes()
+    zeros = expected[200:220] == 0.0
+    assert zeros.any() and not np.signbit(expected[200:220][zeros]).any()
 
 
 def test_rasterize_max_covers_large_triangles():

@@ -89,12 +89,14 @@ def _lift_over_ground(xy, kinds, age, xs, ys, shape) -> np.ndarray:
         which = np.broadcast_to(np.arange(t, t + r.shape[0])[:, None], r.shape)[inside]
         r, c = r[inside], c[inside]
         d = np.hypot(xs[c] - xy[which, 0], ys[r] - xy[which, 1])
+        # the window is the largest crown's: the cells beyond a tree's own skirt would raise nothing (h = 0)
+        near = d <= radius[which] + SKIRT_M
+        d, which, r, c = d[near], which[near], r[near], c[near]
         rad = radius[which]
         rim = level[which] - fall[which]
         dome = level[which] - fall[which] * (d / rad) ** 2
         skirt = rim * (1.0 - (d - rad) / SKIRT_M)
-        h = np.where(d <= rad, dome, np.where(d <= rad + SKIRT_M, skirt, 0.0))
-        np.maximum.at(lift, (r, c), h)
+        np.maximum.at(lift, (r, c), np.where(d <= rad, dome, skirt))
     return lift
 
 

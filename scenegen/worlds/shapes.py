@@ -137,6 +137,9 @@ def face_normals(tri: np.ndarray) -> np.ndarray:
     return cross3(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
 
 
+FACE_CHUNK = 8192   # faceted's faces per chunk: the temporaries of its per-face work (~20 arrays) stay in the cache
+
+
 def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: float | np.ndarray = 0.0,
             min_area: float = 1e-6, weights: np.ndarray | None = None, normals: np.ndarray | None = None,
             share_vertices: bool = False) -> Part:
@@ -154,16 +157,22 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
     if vertices.ndim == 2:
         vertices = vertices[None]
     batch, count = vertices.shape[:2]
-    # (B, F, 3, 3); np.take lays it out in that order, where vertices[:, faces] would not (its reshape: a copy)
-    tri = np.take(vertices, faces, axis=1).reshape(-1, 3, 3)
-    origin = np.repeat(np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,)), len(faces))
-    n = face_normals(tri)
-    area2 = row_lengths(n)
-    keep = area2 > 2.0 * min_area
-    dropped = not keep.all()     # most templates drop no face: then the selections would be copies of everything
-    if dropped:
-        tri, n, area2, origin = tri[keep], n[keep], area2[keep], origin[keep]
-    uvs = _face_plane_uvs(tri, n / area2[:, None], origin, tile_m)
+    origins = np.broadcast_to(np.asarray(v_origin, dtype=np.float64), (batch,))
+    keep, uvs, corners = [], [], []
+    for tri, origin in _face_chunks(vertices, faces, origins):
+        n = face_normals(tri)
+        area2 = row_lengths(n)
+        kept = area2 > 2.0 * min_area
+        if not kept.all():       # most templates drop no face: then the selections would be copies of everything
+            tri, n, area2, origin = tri[kept], n[kept], area2[kept], origin[kept]
+        n /= area2[:, None]
+        keep.append(kept)
+        uvs.append(_face_plane_uvs(tri, n, origin, tile_m))
+        if not share_vertices:
+            corners.append(tri.reshape(-1, 3))
+    keep = np.concatenate(keep)
+    uvs = np.concatenate(uvs) if len(uvs) > 1 else uvs[0]
+    dropped = not keep.all()
     shared = (faces[None] + count * np.arange(batch)[:, None, None]).reshape(-1, 3)
     w = None if weights is None else np.clip(
         np.broadcast_to(np.asarray(weights, dtype=np.float64), (batch, count)).reshape(-1), 0.0, 1.0)
@@ -173,18 +182,37 @@ def faceted(vertices: np.ndarray, faces: np.ndarray, tile_m: float, v_origin: fl
                 np.arange(len(uvs), dtype=np.int64).reshape(-1, 3))
     if share_vertices:
         return part
-    corners = part.faces.ravel()          # a vertex per corner: tri holds their positions already
-    return Part(tri.reshape(-1, 3), np.arange(len(corners), dtype=np.int64).reshape(-1, 3), uvs,
-                None if w is None else w[corners], None if normals is None else normals[corners])
+    corner = part.faces.ravel()           # a vertex per corner: the chunks' triangles hold their positions already
+    return Part(np.concatenate(corners) if len(corners) > 1 else corners[0],
+                np.arange(len(corner), dtype=np.int64).reshape(-1, 3), uvs,
+                None if w is None else w[corner], None if normals is None else normals[corner])
+
+
+def _face_chunks(vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray):
+    """The triangles (M, 3, 3) of B instances' faces, instance by instance and face by face, in chunks of about
+    FACE_CHUNK faces, with each face's v origin (M,); one empty chunk where there is no face. np.take lays each
+    chunk out as (instances, faces, corners), where vertices[:, faces] would not (its reshape: a copy)."""
+    if len(vertices) == 0 or len(faces) == 0:
+        yield np.empty((0, 3, 3)), np.empty(0)
+        return
+    if len(faces) >= FACE_CHUNK or len(vertices) == 1:
+        for b in range(len(vertices)):
+            for f in range(0, len(faces), FACE_CHUNK):
+                part = faces[f:f + FACE_CHUNK]
+                yield vertices[b][part], np.full(len(part), origins[b])
+        return
+    per = FACE_CHUNK // len(faces)
+    for b in range(0, len(vertices), per):
+        tri = np.take(vertices[b:b + per], faces, axis=1).reshape(-1, 3, 3)
+        yield tri, np.repeat(origins[b:b + per], len(faces))
 
 
 def _face_plane_uvs(tri: np.ndarray, n: np.ndarray, origin: np.ndarray, tile_m: float) -> np.ndarray:
     """UVs (M * 3, 2) of triangles tri (M, 3, 3) with unit normals n (M, 3), projected on each face's plane:
     u horizontal along the face, v up it (module docstring), z measured from origin (M,), in tiles of tile_m.
 
-    Written out per component (a face's tangent t, bitangent b = n x t), not with stacked (M, 3) frames and einsum:
-    the same products, summed in einsum's order (0 + x t_x + z t_z + y t_y), so the same bits at two thirds of the
-    time on a forest's millions of leaf faces."""
+    Written out per component (a face's tangent t, bitangent b = n x t) rather than with stacked (M, 3) frames and
+    einsum: the same products, summed in einsum's order (0 + x t_x + z t_z + y t_y), so the same bits."""
     flat = np.abs(n[:, 2]) > 0.95
     nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
     length = np.sqrt(ny * ny + nx * nx)
@@ -195,11 +223,9 @@ def _face_plane_uvs(tri: np.ndarray, n: np.ndarray, origin: np.ndarray, tile_m: 
     bx = np.where(flat, 0.0, ny * tz - nz * ty)
     by = np.where(flat, 1.0, nz * tx - nx * tz)
     bz = np.where(flat, 0.0, nx * ty - ny * tx)
-    shifted = tri                # x - 0.0 is x to the bit: only a nonzero origin needs the shifted copy
-    if origin.any():
-        shifted = tri.copy()
-        shifted[..., 2] -= origin[:, None]
-    x, y, z = shifted[..., 0], shifted[..., 1], shifted[..., 2]
+    x, y, z = tri[..., 0], tri[..., 1], tri[..., 2]
+    if origin.any():             # x - 0.0 is x to the bit: only a nonzero origin needs the shifted copy
+        z = z - origin[:, None]
     uvs = np.empty((len(n), 3, 2))
     np.add(x * tx[:, None] + z * tz[:, None], y * ty[:, None], out=uvs[..., 0])
     np.add(x * bx[:, None] + z * bz[:, None], y * by[:, None], out=uvs[..., 1])
