@@ -86,9 +86,12 @@ class CellRaiser:
         if not big.any():
             self.boxes(lo[:, :2], hi[:, :2], hi[:, 2])
             return
-        small = ~big
-        self.boxes(lo[small, :2], hi[small, :2], hi[small, 2])
-        tri, lo, hi, k_needed = tri[big], lo[big], hi[big], k_needed[big]
+        # selected by index (take), several times faster than boolean masks on these (M, 3) arrays
+        small = np.flatnonzero(~big)
+        small_hi = hi.take(small, axis=0)
+        self.boxes(lo.take(small, axis=0)[:, :2], small_hi[:, :2], small_hi[:, 2])
+        big = np.flatnonzero(big)
+        tri, lo, hi, k_needed = tri.take(big, axis=0), lo.take(big, axis=0), hi.take(big, axis=0), k_needed[big]
         normal_z = np.abs(np.cross(tri[:, 1, :2] - tri[:, 0, :2], tri[:, 2, :2] - tri[:, 0, :2]))
         vertical = normal_z <= 1e-9 * np.maximum(extent[big], 1.0) ** 2
         if vertical.any():
@@ -105,9 +108,11 @@ class CellRaiser:
                 pts = ends[sel, 0, None, :] + f[None, :, None] * (ends[sel, 1] - ends[sel, 0])[:, None, :]
                 a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
                 self.boxes(np.minimum(a, b), np.maximum(a, b), np.repeat(top[sel], int(k)))
-        tri, k_needed = tri[~vertical], k_needed[~vertical]
-        for k in np.unique(k_needed):
-            sub = subdivide(tri[k_needed == k], int(k))
+            rest = np.flatnonzero(~vertical)
+            tri, k_needed = tri.take(rest, axis=0), k_needed[rest]
+        ks = np.unique(k_needed)
+        for k in ks:
+            sub = subdivide(tri if len(ks) == 1 else tri.take(np.flatnonzero(k_needed == k), axis=0), int(k))
             sub_lo, sub_hi = _corner_bounds(sub)
             self.boxes(sub_lo[:, :2], sub_hi[:, :2], sub_hi[:, 2])
 
@@ -127,11 +132,19 @@ class CellRaiser:
         shape_key = r1 * width + c1
         r0 *= cols                                        # the first corner's cell
         r0 += c0
-        keys = np.unique(shape_key)
-        for key in keys:
-            sel = shape_key == key if len(keys) > 1 else slice(None)
+        counts = np.bincount(shape_key)
+        keys = np.flatnonzero(counts)
+        if len(keys) == 1:
+            groups = [(keys[0], r0, np.array(zmax))]
+        else:
+            # grouped by shape with one stable sort (a radix sort on small keys), 3x faster than a mask per shape
+            order = np.argsort(shape_key.astype(np.uint8) if len(counts) <= 256 else shape_key, kind="stable")
+            cells, tops, ends = r0.take(order), np.take(zmax, order), np.cumsum(counts)
+            groups = [(key, cells[ends[key] - counts[key]:ends[key]], tops[ends[key] - counts[key]:ends[key]])
+                      for key in keys]
+        for key, cells, tops in groups:
             shape = (int(key) // width, int(key) % width)
-            self._pending.setdefault(shape, []).append((r0[sel], np.array(zmax[sel])))
+            self._pending.setdefault(shape, []).append((cells, tops))
         self._pending_count += len(lo)
         if self._pending_count >= PENDING_BOXES:
             self._reduce_pending()
