@@ -151,9 +151,9 @@ class MeshObject:
 def unshare_corners(faces: np.ndarray, uv_faces: np.ndarray, uvs: np.ndarray, per_vertex: tuple):
     """A mesh with UVs per face corner as one with a vertex per corner: (faces (M, 3) int64 = 0 .. 3M - 1 in
     corner order, uvs (3M, 2), the per-vertex arrays of per_vertex (None stays None) taken at each corner)."""
-    corners = faces.ravel()
-    return (np.arange(len(corners), dtype=np.int64).reshape(-1, 3), uvs[uv_faces.ravel()],
-            tuple(None if a is None else a[corners] for a in per_vertex))
+    corners = faces.ravel()          # np.take: several times faster than indexing with an array
+    return (np.arange(len(corners), dtype=np.int64).reshape(-1, 3), np.take(uvs, uv_faces.ravel(), axis=0),
+            tuple(None if a is None else np.take(a, corners, axis=0) for a in per_vertex))
 
 
 @dataclass(frozen=True)

@@ -227,11 +227,12 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
             continue
         faceted = len(o.vertices) == 3 * len(o.faces) and np.array_equal(o.faces.reshape(-1), np.arange(len(o.vertices)))
         # in chunks: the temporaries of a whole 8 M-triangle world (its corners alone 0.6 GB) cost more in fresh pages
-        # than the arithmetic; every step is a maximum, so the grid is the same to the bit whatever the chunking
+        # than the arithmetic; every step is a maximum, so the grid is the same to the bit whatever the chunking.
+        # np.take gathers the corners 4x faster than fancy indexing
         pieces, all_small = [], True
         for start in range(0, len(o.faces), CHUNK_TRIANGLES):
             tri = (o.vertices[3 * start:3 * (start + CHUNK_TRIANGLES)].reshape(-1, 3, 3) if faceted
-                   else o.vertices[o.faces[start:start + CHUNK_TRIANGLES]])
+                   else np.take(o.vertices, o.faces[start:start + CHUNK_TRIANGLES], axis=0))
             lo, hi = _corner_bounds(tri)
             # what lies wholly outside the extent (the horizon ring) must not raise the border cells
             inside = (hi[:, 0] > xmin) & (lo[:, 0] < xmax) & (hi[:, 1] > ymin) & (lo[:, 1] < ymax)

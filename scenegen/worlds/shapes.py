@@ -109,7 +109,7 @@ def sum_at_corners(face_values: np.ndarray, faces: np.ndarray, vertex_count: int
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Area-weighted unit vertex normals (N, 3); for a faceted mesh (each vertex in one face) the face normals."""
-    tri = vertices[faces]
+    tri = np.take(vertices, faces, axis=0)
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     n = sum_at_corners(face_n, faces, len(vertices))
     length = np.linalg.norm(n, axis=1, keepdims=True)
@@ -199,7 +199,7 @@ def _face_chunks(vertices: np.ndarray, faces: np.ndarray, origins: np.ndarray):
         for b in range(len(vertices)):
             for f in range(0, len(faces), FACE_CHUNK):
                 part = faces[f:f + FACE_CHUNK]
-                yield vertices[b][part], np.full(len(part), origins[b])
+                yield np.take(vertices[b], part, axis=0), np.full(len(part), origins[b])
         return
     per = FACE_CHUNK // len(faces)
     for b in range(0, len(vertices), per):
