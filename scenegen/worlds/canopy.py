@@ -81,22 +81,25 @@ def _lift_over_ground(xy, kinds, age, xs, ys, shape) -> np.ndarray:
     dr, dc = (a.ravel() for a in np.mgrid[-reach:reach + 1, -reach:reach + 1])
     col0 = np.rint((xy[:, 0] - xs[0]) / CELL_M).astype(np.int64)
     row0 = np.rint((xy[:, 1] - ys[0]) / CELL_M).astype(np.int64)
-    # every tree's whole window at once, TREES_PER_PASS trees at a time (the window of a large crown is ~400 cells)
+    # every tree's whole window at once, TREES_PER_PASS trees at a time (the window of a large crown is ~400 cells);
+    # cells are selected by index (np.take), several times faster than boolean masks and fancy indexing here, and
+    # raised through flat indices (a 1-D maximum.at takes numpy's fast loop)
+    tree_x, tree_y = xy[:, 0].copy(), xy[:, 1].copy()
     for t in range(0, len(xy), TREES_PER_PASS):
         tree = slice(t, t + TREES_PER_PASS)
-        r, c = row0[tree, None] + dr[None], col0[tree, None] + dc[None]
-        inside = (r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1])
-        which = np.broadcast_to(np.arange(t, t + r.shape[0])[:, None], r.shape)[inside]
-        r, c = r[inside], c[inside]
-        d = np.hypot(xs[c] - xy[which, 0], ys[r] - xy[which, 1])
+        r, c = (row0[tree, None] + dr[None]).ravel(), (col0[tree, None] + dc[None]).ravel()
+        inside = np.flatnonzero((r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1]))
+        which = t + inside // len(dr)
+        r, c = r.take(inside), c.take(inside)
+        d = np.hypot(xs.take(c) - tree_x.take(which), ys.take(r) - tree_y.take(which))
         # the window is the largest crown's: the cells beyond a tree's own skirt would raise nothing (h = 0)
-        near = d <= radius[which] + SKIRT_M
-        d, which, r, c = d[near], which[near], r[near], c[near]
-        rad = radius[which]
-        rim = level[which] - fall[which]
-        dome = level[which] - fall[which] * (d / rad) ** 2
+        near = np.flatnonzero(d <= radius.take(which) + SKIRT_M)
+        d, which, r, c = d.take(near), which.take(near), r.take(near), c.take(near)
+        rad = radius.take(which)
+        rim = level.take(which) - fall.take(which)
+        dome = level.take(which) - fall.take(which) * (d / rad) ** 2
         skirt = rim * (1.0 - (d - rad) / SKIRT_M)
-        np.maximum.at(lift, (r, c), np.where(d <= rad, dome, skirt))
+        np.maximum.at(lift.reshape(-1), r * shape[1] + c, np.where(d <= rad, dome, skirt))
     return lift
 
 
