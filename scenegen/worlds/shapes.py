@@ -211,23 +211,24 @@ def _face_plane_uvs(tri: np.ndarray, n: np.ndarray, origin: np.ndarray, tile_m: 
     """UVs (M * 3, 2) of triangles tri (M, 3, 3) with unit normals n (M, 3), projected on each face's plane:
     u horizontal along the face, v up it (module docstring), z measured from origin (M,), in tiles of tile_m.
 
-    Written out per component (a face's tangent t, bitangent b = n x t) rather than with stacked (M, 3) frames and
-    einsum: the same products, summed in einsum's order (0 + x t_x + z t_z + y t_y), so the same bits."""
+    Written out per component (a face's tangent t = (t_x, t_y, 0), bitangent b = n x t) rather than with stacked
+    (M, 3) frames and einsum: the same products, summed in einsum's order (0 + x b_x + z b_z + y b_y; t's zero z term
+    adds a signed zero, which changes a sum only where it is zero, and einsum's sums are never -0.0), so the same
+    bits."""
     flat = np.abs(n[:, 2]) > 0.95
     nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
     length = np.sqrt(ny * ny + nx * nx)
     np.maximum(length, 1e-12, out=length)
     tx = np.where(flat, 1.0, -ny / length)
     ty = np.where(flat, 0.0, nx / length)
-    tz = np.zeros(len(n))
-    bx = np.where(flat, 0.0, ny * tz - nz * ty)
-    by = np.where(flat, 1.0, nz * tx - nx * tz)
+    bx = np.where(flat, 0.0, -(nz * ty))
+    by = np.where(flat, 1.0, nz * tx)
     bz = np.where(flat, 0.0, nx * ty - ny * tx)
     x, y, z = tri[..., 0], tri[..., 1], tri[..., 2]
     if origin.any():             # x - 0.0 is x to the bit: only a nonzero origin needs the shifted copy
         z = z - origin[:, None]
     uvs = np.empty((len(n), 3, 2))
-    np.add(x * tx[:, None] + z * tz[:, None], y * ty[:, None], out=uvs[..., 0])
+    np.add(x * tx[:, None], y * ty[:, None], out=uvs[..., 0])
     np.add(x * bx[:, None] + z * bz[:, None], y * by[:, None], out=uvs[..., 1])
     uvs = uvs.reshape(-1, 2)
     uvs += 0.0                   # einsum's sums start from +0.0, so a sum of -0.0 terms came out +0.0
