@@ -116,7 +116,8 @@ def test_faceted_meshes_with_shared_vertices_render_as_their_unshared_form():
     import dataclasses
 
     from scenegen.spec import MeshObject
-    from scenegen.worlds.shapes import faceted, icosphere_template, lumpy_spheres
+    from scenegen.worlds.parts import faceted
+    from scenegen.worlds.shapes import icosphere_template, lumpy_spheres
 
     rng = np.random.default_rng(3)
     rounded = lumpy_spheres(rng, [[-2.5, 0.0, 3.0], [2.5, 1.0, 2.5]], [[2.0, 2.0, 1.6], [1.5, 1.5, 1.5]], 0.7)

@@ -71,7 +71,7 @@ def test_the_fill_falls_to_the_ground_at_the_edge_and_over_blocked_land_and_face
     area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
     uv = part.uvs[part.faces] * 3.0
     uv_area = 0.5 * np.abs(np.cross(uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]))
-    ratio = uv_area / area                    # near-level faces keep planar UVs (shapes.faceted): within 5 %
+    ratio = uv_area / area                    # near-level faces keep planar UVs (parts.faceted): within 5 %
     assert np.all((ratio > 0.95) & (ratio < 1.0 + 1e-6)) and (normals[:, 2] < 0.5).any()
     level = normals[:, 2] > 0.99                                        # and level parts keep the ground's UVs
     assert level.sum() > 20

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenegen.worlds.shapes import face_normals
+from scenegen.worlds.parts import face_normals
 from scenegen.worlds.terrain import make_terrain
 from scenegen.worlds.trees import SPECIES, build_trees
 from tests.worlds_fixtures import world

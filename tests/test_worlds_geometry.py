@@ -9,9 +9,9 @@ import pytest
 from scenegen.spec import MESH_STORED_TYPES
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.heights import CellRaiser, rasterize_max, subdivide
+from scenegen.worlds.parts import Part, concat_parts, cross3, face_normals, faceted, row_lengths
 from scenegen.worlds.props import draped_strip, straight_strips
-from scenegen.worlds.shapes import (Part, box_template, concat_parts, cone_template, cross3, face_normals,
-                                   faceted, icosahedron_template, prism_template, row_lengths)
+from scenegen.worlds.shapes import box_template, cone_template, icosahedron_template, prism_template
 from scenegen.worlds.terrain import Terrain, make_terrain
 from tests.worlds_fixtures import face_areas, ground_objects, uv_areas, world
 
@@ -84,12 +84,12 @@ def test_height_grid_is_the_same_whatever_its_chunks(kind, monkeypatch):
 def test_faceted_parts_are_the_same_whatever_their_chunks(kind, monkeypatch):
     """faceted() works through its faces in chunks (whole instances, or one instance's faces); each face is computed
     on its own, so a world built with chunks of 97 faces is the world built in one chunk per call, to the bit."""
-    import scenegen.worlds.shapes as shapes
+    import scenegen.worlds.parts as parts
     from scenegen.worlds import build_world
 
-    monkeypatch.setattr(shapes, "FACE_CHUNK", 1 << 40)
+    monkeypatch.setattr(parts, "FACE_CHUNK", 1 << 40)
     whole = build_world(kind, 3).content_hash()
-    monkeypatch.setattr(shapes, "FACE_CHUNK", 97)
+    monkeypatch.setattr(parts, "FACE_CHUNK", 97)
     assert build_world(kind, 3).content_hash() == whole
 
 
@@ -97,7 +97,7 @@ def test_face_plane_uvs_are_einsums_projection_to_the_bit():
     """The UVs written out per component are the projection onto each face's tangent frame as einsum sums it (the
     form the worlds' hashes were made with), for level, sloped and vertical faces, raised origins and faces at the
     origin, whose sums of signed zeros einsum makes +0."""
-    from scenegen.worlds.shapes import _face_plane_uvs
+    from scenegen.worlds.parts import _face_plane_uvs
 
     rng = np.random.default_rng(5)
     tri = rng.normal(0.0, 20.0, (600, 3, 3))

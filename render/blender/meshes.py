@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from scenegen.spec import MeshObject
-from scenegen.worlds.shapes import sum_at_corners
+from scenegen.worlds.parts import sum_at_corners
 
 # A face is shaded smooth when every one of its vertex normals is within this angle of the face normal
 # (terrain and rounded shapes); faces at creases (box edges, roof ridges) stay flat.

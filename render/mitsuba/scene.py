@@ -18,7 +18,7 @@ import mitsuba as mi
 from render.mitsuba.camera import principal_point_offsets, sensor_fov_x_deg
 from scenegen.camera import Intrinsics
 from scenegen.spec import Material, MeshObject, SceneSpec, Sky, Sun
-from scenegen.worlds.shapes import vertex_normals as area_weighted_normals
+from scenegen.worlds.parts import vertex_normals as area_weighted_normals
 
 TextureBaker = Callable[[Material, int], np.ndarray]
 NEAR_CLIP_M = 0.01

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from scenegen.spec import MeshObject
-from scenegen.worlds.shapes import Part, concat_parts
+from scenegen.worlds.parts import Part, concat_parts
 
 
 class Assembler:

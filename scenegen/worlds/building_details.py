@@ -17,7 +17,8 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 from scenegen.worlds.buildings import local_to_world
-from scenegen.worlds.shapes import Part, beams, box_template, boxes, concat_parts, convex_solids
+from scenegen.worlds.parts import Part, concat_parts
+from scenegen.worlds.shapes import beams, box_template, boxes, convex_solids
 
 
 @dataclass(frozen=True)

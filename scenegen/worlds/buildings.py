@@ -14,7 +14,7 @@ import shapely
 from shapely.geometry import Polygon, box
 from shapely.geometry.polygon import orient
 
-from scenegen.worlds.shapes import Part, concat_parts, face_normals, faceted
+from scenegen.worlds.parts import Part, concat_parts, face_normals, faceted
 
 SINK_M = 0.5
 QUAD = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64)

@@ -17,7 +17,7 @@ import numpy as np
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.layout import outside
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.shapes import Part, faceted
+from scenegen.worlds.parts import Part, faceted
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.trees import SPECIES
 from scenegen.worlds.vegetation import FOLIAGE_VARIANTS
@@ -106,7 +106,7 @@ def _lift_over_ground(xy, kinds, age, xs, ys, shape) -> np.ndarray:
 def _surface(gx, gy, z, lift, tile_m: float) -> Part:
     """The grid's quads (two triangles each, wound upwards) with any corner above the ground, as one Part.
 
-    Each triangle has its own three vertices with UVs projected onto its own plane (shapes.faceted: near-level parts
+    Each triangle has its own three vertices with UVs projected onto its own plane (parts.faceted: near-level parts
     keep the ground's planar (x, y) / tile, the slopes and walls of a wood's edge get the texture at its true size
     instead of stretched down the slope); shading normals come from the height field, so it still shades smoothly."""
     rows, cols = gx.shape

@@ -21,9 +21,10 @@ from scenegen.worlds.ground import GroundVariation, smoothstep, wandering_path, 
 from scenegen.worlds.layout import snap
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.noise import NoiseField
+from scenegen.worlds.parts import concat_parts
 from scenegen.worlds.poi import Candidate
 from scenegen.worlds.props import site_machine, wheel_ruts
-from scenegen.worlds.shapes import boxes, concat_parts, tubes
+from scenegen.worlds.shapes import boxes, tubes
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 

@@ -12,10 +12,10 @@ import numpy as np
 
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.ground import GroundVariation, draped_disc, field_lines, grass_relief, row_canopy, wandering_path
-from scenegen.worlds.noise import NoiseField
 from scenegen.worlds.materials import MaterialLibrary
+from scenegen.worlds.noise import NoiseField
+from scenegen.worlds.parts import concat_parts
 from scenegen.worlds.props import straight_strips, wheel_ruts
-from scenegen.worlds.shapes import concat_parts
 from scenegen.worlds.terrain import Terrain
 from scenegen.worlds.vegetation import add_trees
 

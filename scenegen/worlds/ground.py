@@ -15,7 +15,8 @@ from scipy.special import ndtri
 from shapely.geometry import LineString, box
 
 from scenegen.worlds.noise import NoiseField
-from scenegen.worlds.shapes import Part, grid_surface, polyline_frames
+from scenegen.worlds.parts import Part
+from scenegen.worlds.shapes import grid_surface, polyline_frames
 from scenegen.worlds.terrain import Terrain
 
 

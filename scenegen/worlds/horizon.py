@@ -15,7 +15,8 @@ from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.ground import smoothstep
 from scenegen.worlds.materials import MaterialLibrary
 from scenegen.worlds.noise import NoiseField
-from scenegen.worlds.shapes import Part, grid_surface
+from scenegen.worlds.parts import Part
+from scenegen.worlds.shapes import grid_surface
 from scenegen.worlds.terrain import Terrain
 
 RINGS = ((900.0, 15.0), (3000.0, 75.0))      # (outer half-size, cell) from the world's edge outwards

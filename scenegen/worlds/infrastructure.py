@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenegen.worlds.shapes import Part, beams, boxes, concat_parts, polyline_frames, prisms, tubes
+from scenegen.worlds.parts import Part, concat_parts
+
+from scenegen.worlds.shapes import beams, boxes, polyline_frames, prisms, tubes
 from scenegen.worlds.terrain import Terrain
 
 WIRE_M = 0.035             # conductor thickness: thicker than real (1-2 cm) so a 384-pixel frame can catch it

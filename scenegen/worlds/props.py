@@ -8,7 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from scenegen import same_bits
-from scenegen.worlds.shapes import Part, beams, boxes, concat_parts, grid_surface, polyline_frames, prisms, tubes
+from scenegen.worlds.parts import Part, concat_parts
+from scenegen.worlds.shapes import beams, boxes, grid_surface, polyline_frames, prisms, tubes
 from scenegen.worlds.terrain import Terrain
 
 if TYPE_CHECKING:

@@ -8,7 +8,8 @@ import numpy as np
 from scenegen.worlds.assembly import Assembler
 from scenegen.worlds.infrastructure import benches, bins_and_bollards, bus_shelters, traffic_lights
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.shapes import Part, beams, polyline_frames
+from scenegen.worlds.parts import Part
+from scenegen.worlds.shapes import beams, polyline_frames
 from scenegen.worlds.terrain import Terrain
 
 KERB_WIDTH_M = 0.2

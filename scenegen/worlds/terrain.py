@@ -15,7 +15,7 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from scenegen.worlds.noise import NoiseField
-from scenegen.worlds.shapes import Part
+from scenegen.worlds.parts import Part
 
 
 @dataclass

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenegen.worlds.shapes import Part, concat_parts, faceted, lumpy_spheres, tubes
+from scenegen.worlds.parts import Part, concat_parts, faceted
+
+from scenegen.worlds.shapes import lumpy_spheres, tubes
 
 TRUNK_SINK_M = 0.3
 

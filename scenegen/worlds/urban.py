@@ -17,11 +17,12 @@ from scenegen.worlds.ground import GroundVariation, worn_strip
 from scenegen.worlds.horizon import add_horizon
 from scenegen.worlds.layout import jittered_grid, snap
 from scenegen.worlds.materials import MaterialLibrary
-from scenegen.worlds.props import add_cars, dashes, straight_strips, street_lights
+from scenegen.worlds.parts import concat_parts
 from scenegen.worlds.poi import Candidate, choose_poi
+from scenegen.worlds.props import add_cars, dashes, straight_strips, street_lights
 from scenegen.worlds.seeding import child_rngs
+from scenegen.worlds.shapes import prisms
 from scenegen.worlds.street_furniture import kerbs, park_furniture, square_furniture, street_furniture
-from scenegen.worlds.shapes import concat_parts, prisms
 from scenegen.worlds.terrain import Terrain, carve_pond, make_terrain
 from scenegen.worlds.urban_buildings import add_urban_building
 from scenegen.worlds.vegetation import add_trees
