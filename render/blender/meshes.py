@@ -18,8 +18,11 @@ def smooth_face_flags(vertices: np.ndarray, faces: np.ndarray, max_angle_deg: fl
         return np.zeros(0, dtype=bool)
     tri = np.take(vertices, faces, axis=0)                          # (M, 3, 3); np.take: 4x faster than indexing
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # area-weighted
-    vert_n = sum_at_corners(face_n, faces, len(vertices))
     face_len = np.linalg.norm(face_n, axis=1)
+    if np.array_equal(faces.ravel(), np.arange(faces.size)):
+        # a vertex per corner (a faceted mesh): each vertex normal is its face's own, 0 degrees from it
+        return face_len > 0
+    vert_n = sum_at_corners(face_n, faces, len(vertices))
     vert_len = np.linalg.norm(vert_n, axis=1)
     unit_face = face_n / np.maximum(face_len, 1e-30)[:, None]
     unit_vert = vert_n / np.maximum(vert_len, 1e-30)[:, None]
