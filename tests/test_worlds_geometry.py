@@ -328,3 +328,22 @@ def test_a_mesh_object_checks_its_uv_faces():
         MeshObject("cluster", "trees", "leaves", part.vertices, part.faces, part.uvs[:30], uv_faces=part.uv_faces)
     with pytest.raises(ValueError, match="UVs for 12 vertices"):
         MeshObject("cluster", "trees", "leaves", part.vertices, part.faces, part.uvs)
+
+
+def test_smooth_face_flags_of_creases_spheres_and_faceted_meshes():
+    """Blender's smooth-shading flags: a box's faces meet at creases (flat), a sphere's are smooth; a mesh with a vertex
+    per corner takes a shortcut (each vertex normal is its face's own), which must agree with the general computation
+    on the same mesh with its corners in another order, degenerate faces flat."""
+    from render.blender.meshes import smooth_face_flags
+    from scenegen.worlds.shapes import icosphere_template
+
+    v, f = box_template()
+    assert not smooth_face_flags(v, f).any()
+    v, f = icosphere_template(2)
+    assert smooth_face_flags(v, f).all()
+    faceted_v = v[f].reshape(-1, 3)
+    faceted_v[1] = faceted_v[0]                                  # face 0 collapses
+    corners = np.arange(len(faceted_v)).reshape(-1, 3)
+    fast = smooth_face_flags(faceted_v, corners)
+    general = smooth_face_flags(faceted_v, corners[::-1])[::-1]   # not 0 .. 3M - 1 in order: the general way
+    assert np.array_equal(fast, general) and not fast[0] and fast[1:].all()
