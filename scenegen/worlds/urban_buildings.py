@@ -24,7 +24,7 @@ def add_urban_building(asm: Assembler, lib: MaterialLibrary, rng: np.random.Gene
     glazed = storeys >= 10 and rng.random() < 0.6
     wall_mat = glass[int(rng.integers(len(glass)))] if glazed else facades[int(rng.integers(len(facades)))]
     wall = lib.get(wall_mat)
-    cols, rows = int(wall.params.get("cols", 4)), int(wall.params.get("rows", 4))
+    rows = int(wall.params.get("rows", 4))
     storey_h = wall.tile_m / rows
     height = storeys * storey_h
     x0, y0, x1, y1 = poly.bounds
