@@ -347,3 +347,18 @@ def test_smooth_face_flags_of_creases_spheres_and_faceted_meshes():
     fast = smooth_face_flags(faceted_v, corners)
     general = smooth_face_flags(faceted_v, corners[::-1])[::-1]   # not 0 .. 3M - 1 in order: the general way
     assert np.array_equal(fast, general) and not fast[0] and fast[1:].all()
+
+
+def test_terrain_pieces_find_their_quads_as_nonzero_does():
+    """Terrain.piece finds a mask's quads in the block of rows and columns that hold any: the same indices in the same
+    order as np.nonzero of the whole grid, for blocks, scattered cells, a full and an empty mask."""
+    from scenegen.worlds.terrain import _true_cells
+
+    rng = np.random.default_rng(4)
+    masks = [np.zeros((40, 50), bool), np.ones((40, 50), bool), rng.random((40, 50)) < 0.02]
+    block = np.zeros((40, 50), bool)
+    block[7:19, 30:44] = rng.random((12, 14)) < 0.7
+    masks.append(block)
+    for mask in masks:
+        for got, expected in zip(_true_cells(mask), np.nonzero(mask)):
+            assert np.array_equal(got, expected) and got.dtype == expected.dtype

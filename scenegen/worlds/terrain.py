@@ -85,7 +85,7 @@ class Terrain:
         UVs are planar: (x, y) rotated by -angle_rad (so texture u runs along direction angle_rad), / tile_m.
         """
         rq, cq = self.quads_shape
-        r, c = np.nonzero(quad_mask)
+        r, c = _true_cells(quad_mask)
         if len(r) == 0:
             return Part.empty()
         cols = cq + 1
@@ -103,6 +103,19 @@ class Terrain:
         ca, sa = np.cos(angle_rad), np.sin(angle_rad)
         uv = np.stack([ca * x + sa * y, -sa * x + ca * y], axis=1) / tile_m
         return Part(np.stack([x, y, z], axis=1), faces.astype(np.int64), uv)
+
+
+def _true_cells(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.nonzero of a 2-D mask, the same indices in the same order, found in the block of rows and columns that
+    hold any true cell: a field's mask is a small block of a large world's grid, and np.nonzero of the whole grid
+    (0.7 ms at 1,600 m, for each of hundreds of pieces) is 20x slower than the row and column reductions."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if len(rows) == 0:
+        return np.nonzero(mask)
+    band = mask[rows[0]:rows[-1] + 1]
+    cols = np.flatnonzero(band.any(axis=0))
+    r, c = np.nonzero(band[:, cols[0]:cols[-1] + 1])
+    return r + rows[0], c + cols[0]
 
 
 def make_terrain(rng: np.random.Generator, size_m: float, spacing: float, relief_m: float,
