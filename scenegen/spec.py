@@ -148,6 +148,12 @@ class MeshObject:
         return MeshObject(self.name, self.category, self.material, vertices, faces, uvs, weights, normals)
 
 
+def has_vertex_per_corner(vertex_count: int, faces: np.ndarray) -> bool:
+    """True for a mesh whose vertices are its face corners in order (faces = 0 .. 3M - 1): a faceted mesh, each vertex
+    in one face (what unshare_corners makes)."""
+    return vertex_count == faces.size and np.array_equal(faces.ravel(), np.arange(faces.size))
+
+
 def unshare_corners(faces: np.ndarray, uv_faces: np.ndarray, uvs: np.ndarray, per_vertex: tuple):
     """A mesh with UVs per face corner as one with a vertex per corner: (faces (M, 3) int64 = 0 .. 3M - 1 in
     corner order, uvs (3M, 2), the per-vertex arrays of per_vertex (None stays None) taken at each corner)."""

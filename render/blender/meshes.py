@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenegen.spec import MeshObject
+from scenegen.spec import MeshObject, has_vertex_per_corner
 from scenegen.worlds.parts import sum_at_corners
 
 # A face is shaded smooth when every one of its vertex normals is within this angle of the face normal
@@ -19,7 +19,7 @@ def smooth_face_flags(vertices: np.ndarray, faces: np.ndarray, max_angle_deg: fl
     tri = np.take(vertices, faces, axis=0)                          # (M, 3, 3); np.take: 4x faster than indexing
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # area-weighted
     face_len = np.linalg.norm(face_n, axis=1)
-    if np.array_equal(faces.ravel(), np.arange(faces.size)):
+    if has_vertex_per_corner(len(vertices), faces):
         # a vertex per corner (a faceted mesh): each vertex normal is its face's own, 0 degrees from it
         return face_len > 0
     vert_n = sum_at_corners(face_n, faces, len(vertices))

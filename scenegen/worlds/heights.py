@@ -12,10 +12,10 @@ import functools
 import numpy as np
 from scipy.ndimage import maximum_filter
 
-from scenegen.spec import HeightGrid, MeshObject
+from scenegen.spec import HeightGrid, MeshObject, has_vertex_per_corner
 
 CHUNK_TRIANGLES = 1 << 16
-PENDING_BOXES = 1 << 22         # boxes gathered before they are reduced: 64 MB of cells and tops
+PENDING_BOXES = 1 << 20         # values a MaxAccumulator gathers before it reduces them: 16 MB of cells and tops
 
 
 @functools.lru_cache(maxsize=None)
@@ -57,6 +57,44 @@ def rasterize_max(grid: np.ndarray, x0: float, y0: float, cell: float, tri: np.n
     raiser.finish()
 
 
+class MaxAccumulator:
+    """The highest value each cell of a flat grid of ``size`` cells is given, gathered over many calls and reduced in
+    a few large np.maximum.at calls: hundreds of small ones into the grids of several shapes cost 20x one large one."""
+
+    def __init__(self, size: int):
+        self.maxima = np.full(size, -np.inf)
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []
+        self._count = 0
+
+    def add(self, cells: np.ndarray, values: np.ndarray) -> None:
+        """Cells (M,) int64 and their values (M,); both are kept until reduced (pass arrays of your own)."""
+        self._pending.append((cells, values))
+        self._count += len(cells)
+        if self._count >= PENDING_BOXES:
+            self.reduce()
+
+    def reduce(self) -> np.ndarray:
+        """Everything gathered so far into ``maxima``, which it returns."""
+        if self._pending:
+            np.maximum.at(self.maxima, np.concatenate([p[0] for p in self._pending]),
+                          np.concatenate([p[1] for p in self._pending]))
+        self._pending.clear()
+        self._count = 0
+        return self.maxima
+
+
+def cell_index(coord: np.ndarray, widen: float, origin: float, cell: float, count: int) -> np.ndarray:
+    """Cell index (clamped to 0 .. count - 1) of each coordinate widened by ``widen``: the same operations as
+    floor((coord + widen - origin) / cell), in place on one temporary."""
+    out = coord + widen
+    out -= origin
+    out /= cell
+    np.floor(out, out=out)
+    index = out.astype(np.int64)
+    np.clip(index, 0, count - 1, out=index)
+    return index
+
+
 class CellRaiser:
     """Raises the cells of a grid to the tops of boxes and triangles, gathered over many calls and written at finish.
 
@@ -67,9 +105,7 @@ class CellRaiser:
 
     def __init__(self, grid: np.ndarray, x0: float, y0: float, cell: float):
         self.grid, self.x0, self.y0, self.cell = grid, x0, y0, cell
-        self._corners: dict[tuple[int, int], np.ndarray] = {}          # shape -> its first corners' tops (flat)
-        self._pending: dict[tuple[int, int], list[tuple[np.ndarray, np.ndarray]]] = {}   # shape -> (cells, tops)
-        self._pending_count = 0
+        self._corners: dict[tuple[int, int], MaxAccumulator] = {}      # shape -> the tops at its boxes' first corners
 
     def triangles(self, tri: np.ndarray, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """The highest z of each triangle (M, 3, 3) over every cell its bounding box touches. Triangles wider than
@@ -122,10 +158,10 @@ class CellRaiser:
             return
         rows, cols = self.grid.shape
         # widen by a micrometre: a face lying on a cell boundary belongs to the cells on both sides
-        c0 = self._cells(lo[:, 0], -1e-6, self.x0, cols)
-        c1 = self._cells(hi[:, 0], 1e-6, self.x0, cols)
-        r0 = self._cells(lo[:, 1], -1e-6, self.y0, rows)
-        r1 = self._cells(hi[:, 1], 1e-6, self.y0, rows)
+        c0 = cell_index(lo[:, 0], -1e-6, self.x0, self.cell, cols)
+        c1 = cell_index(hi[:, 0], 1e-6, self.x0, self.cell, cols)
+        r0 = cell_index(lo[:, 1], -1e-6, self.y0, self.cell, rows)
+        r1 = cell_index(hi[:, 1], 1e-6, self.y0, self.cell, rows)
         c1 -= c0                                          # the spans
         r1 -= r0
         width = int(c1.max()) + 1
@@ -144,72 +180,20 @@ class CellRaiser:
                       for key in keys]
         for key, cells, tops in groups:
             shape = (int(key) // width, int(key) % width)
-            self._pending.setdefault(shape, []).append((cells, tops))
-        self._pending_count += len(lo)
-        if self._pending_count >= PENDING_BOXES:
-            self._reduce_pending()
-
-    def _reduce_pending(self) -> None:
-        """The boxes gathered so far into the corner grid of their shape: one maximum.at per shape (one large call
-        is several times faster than hundreds of small ones spread over the grids of several shapes)."""
-        for shape, boxes in self._pending.items():
             if shape not in self._corners:
-                self._corners[shape] = np.full(self.grid.size, -np.inf)
-            np.maximum.at(self._corners[shape], np.concatenate([b[0] for b in boxes]),
-                          np.concatenate([b[1] for b in boxes]))
-        self._pending.clear()
-        self._pending_count = 0
-
-    def _cells(self, coord: np.ndarray, widen: float, origin: float, count: int) -> np.ndarray:
-        """Cell index (clamped to the grid) of each coordinate widened by ``widen``: the same operations as
-        floor((coord + widen - origin) / cell), in place on one temporary."""
-        out = coord + widen
-        out -= origin
-        out /= self.cell
-        np.floor(out, out=out)
-        index = out.astype(np.int64)
-        np.clip(index, 0, count - 1, out=index)
-        return index
+                self._corners[shape] = MaxAccumulator(self.grid.size)
+            self._corners[shape].add(cells, tops)
 
     def finish(self) -> None:
         """Write what was gathered into the grid."""
-        self._reduce_pending()
         grid = self.grid
         rows, cols = grid.shape
-        for (dr, dc), corners in self._corners.items():
-            corners = corners.reshape(rows, cols)
+        for (dr, dc), accumulator in self._corners.items():
+            corners = accumulator.reduce().reshape(rows, cols)
             for a in range(dr + 1):
                 for b in range(dc + 1):
                     np.maximum(grid[a:, b:], corners[:rows - a, :cols - b], out=grid[a:, b:])
         self._corners.clear()
-
-
-class VertexRaiser:
-    """Raises each cell (clamped to the grid) to the highest vertex in it, gathered over many objects and reduced in
-    a few large maximum.at calls (several times faster than one call per object)."""
-
-    def __init__(self, grid: np.ndarray, x0: float, y0: float, cell: float):
-        self.grid, self.x0, self.y0, self.cell = grid, x0, y0, cell
-        self._pending: list[tuple[np.ndarray, np.ndarray]] = []
-        self._pending_count = 0
-
-    def vertices(self, vertices: np.ndarray) -> None:
-        rows, cols = self.grid.shape
-        c = np.clip(np.floor((vertices[:, 0] - self.x0) / self.cell).astype(np.int64), 0, cols - 1)
-        r = np.clip(np.floor((vertices[:, 1] - self.y0) / self.cell).astype(np.int64), 0, rows - 1)
-        r *= cols
-        r += c
-        self._pending.append((r, np.array(vertices[:, 2])))
-        self._pending_count += len(r)
-        if self._pending_count >= PENDING_BOXES:
-            self.finish()
-
-    def finish(self) -> None:
-        if self._pending:
-            np.maximum.at(self.grid.reshape(-1), np.concatenate([p[0] for p in self._pending]),
-                          np.concatenate([p[1] for p in self._pending]))
-        self._pending.clear()
-        self._pending_count = 0
 
 
 def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, float], cell_m: float) -> HeightGrid:
@@ -219,13 +203,12 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
     rows = int(np.ceil((ymax - ymin) / cell_m))
     lowest = min(float(o.vertices[:, 2].min()) for o in objects if len(o.vertices))
     grid = np.full((rows, cols), lowest)
-    points = np.full((rows, cols), lowest)
     raiser = CellRaiser(grid, xmin, ymin, cell_m)
-    point_raiser = VertexRaiser(points, xmin, ymin, cell_m)
+    points = MaxAccumulator(rows * cols)              # the highest vertex in each cell, of the all-small objects
     for o in objects:
         if not len(o.faces):
             continue
-        faceted = len(o.vertices) == 3 * len(o.faces) and np.array_equal(o.faces.reshape(-1), np.arange(len(o.vertices)))
+        faceted = has_vertex_per_corner(len(o.vertices), o.faces)
         # in chunks: the temporaries of a whole 8 M-triangle world (its corners alone 0.6 GB) cost more in fresh pages
         # than the arithmetic; every step is a maximum, so the grid is the same to the bit whatever the chunking.
         # np.take gathers the corners 4x faster than fancy indexing
@@ -240,15 +223,19 @@ def height_grid(objects: list[MeshObject], extent: tuple[float, float, float, fl
             all_small &= bool(inside.all() and small.all())
             pieces.append((tri, lo, hi, inside))          # raised only if the object turns out to need it
         if all_small:
-            point_raiser.vertices(o.vertices)
+            c = cell_index(o.vertices[:, 0], 0.0, xmin, cell_m, cols)
+            r = cell_index(o.vertices[:, 1], 0.0, ymin, cell_m, rows)
+            r *= cols
+            r += c
+            points.add(r, np.array(o.vertices[:, 2]))
             continue
         for tri, lo, hi, inside in pieces:
             if inside.all():
                 raiser.triangles(tri, (lo, hi))
             else:
                 raiser.triangles(tri[inside], (lo[inside], hi[inside]))
-    point_raiser.finish()
     # a triangle no wider than a cell touches only cells next to the cells of its corners
+    points = np.maximum(points.reduce().reshape(rows, cols), lowest)
     np.maximum(grid, maximum_filter(points, size=3, mode="nearest"), out=grid)
     raiser.finish()
     # float32 storage: round up so the stored value is never below the float64 geometry
